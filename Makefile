@@ -1,0 +1,42 @@
+# Two commands for a new user: `make run` (quick leaderboard / main demo) and `make test`.
+# Both create or update .venv idempotently: pip runs only when pyproject.toml or constraints.txt changed.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+export MUJOCO_GL ?= egl
+
+.PHONY: run test test-slow test-all lint format bench venv clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml constraints.txt
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,assets,dev]"
+	@touch $(STAMP)
+
+run: $(STAMP)
+	$(BIN)/connector-envs demo --out out/demo
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+# Long tests; pytest exits 5 when a selection holds no test, which is not a failure here.
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -q -m slow; rc=$$?; if [ $$rc -eq 5 ]; then echo "no slow tests selected"; exit 0; fi; exit $$rc
+
+test-all: $(STAMP)
+	$(BIN)/python -m pytest -q -m ""
+
+lint: $(STAMP)
+	$(BIN)/ruff check . && $(BIN)/ruff format --check .
+
+format: $(STAMP)
+	$(BIN)/ruff check --fix . && $(BIN)/ruff format .
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/alignment.py
+
+clean:
+	rm -rf $(VENV) build dist *.egg-info out

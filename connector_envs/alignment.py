@@ -1,0 +1,303 @@
+"""Pose alignment by connection matching (Manual2Skill++ Section III-C, eq. 1) and the Table 3 metrics.
+
+Eq. 1 is solved exactly in closed form::
+
+    min_{R in SO(3), t}  sum_i |R xa_i + t - xb_i|^2 + alpha |R na_i + nb_i|^2
+
+The normal terms do not involve ``t``, so ``t = mean(xb) - R mean(xa)``; substituting leaves a weighted
+orthogonal Procrustes problem ``max_R tr(R H)`` with ``H = sum_i pa_i pb_i^T + alpha sum_i na_i (-nb_i)^T``
+(``pa``, ``pb`` centred positions), solved by the SVD ``H = U S V^T``, ``R = V diag(1, 1, det(V U^T)) U^T``.
+
+When ``H`` has rank <= 1 (one connection instance, or all positions collinear with the normals along that
+line) the rotation about one axis is not determined. The *canonical* answer is then the shortest-arc
+rotation taking ``H``'s input direction to its output direction (for a single attachment: the least
+rotation that makes the normals opposite); :attr:`Pose.free_axis` names the undetermined axis.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
+
+from .graph import AssemblyGraph, AttachmentRef
+
+#: Singular-value ratio below which H counts as rank-deficient.
+RANK_TOLERANCE = 1e-9
+#: Part accuracy threshold on the Chamfer distance (m), as in Table 3.
+PART_ACCURACY_THRESHOLD = 0.01
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class Pose:
+    """A rigid transform ``x -> R x + t``.
+
+    Attributes:
+        R: (3, 3) rotation matrix.
+        t: (3,) translation (m).
+        cost: Value of the eq. 1 objective at the solution (0 for composed poses).
+        free_axis: Unit axis, in the output frame, about which rotation is undetermined, or ``None``.
+        degenerate: True when no rotation information was available at all (``R`` is then identity).
+    """
+
+    R: FloatArray
+    t: FloatArray
+    cost: float = 0.0
+    free_axis: FloatArray | None = None
+    degenerate: bool = False
+
+    @property
+    def underdetermined(self) -> bool:
+        """True when the inputs did not fix the rotation completely."""
+        return self.free_axis is not None or self.degenerate
+
+    @staticmethod
+    def identity() -> Pose:
+        return Pose(np.eye(3), np.zeros(3))
+
+    def apply(self, points: ArrayLike) -> FloatArray:
+        """Transform (..., 3) points."""
+        return np.asarray(points, dtype=float) @ self.R.T + self.t
+
+    def rotate(self, vectors: ArrayLike) -> FloatArray:
+        """Rotate (..., 3) direction vectors."""
+        return np.asarray(vectors, dtype=float) @ self.R.T
+
+    def compose(self, other: Pose) -> Pose:
+        """``self ∘ other``: first ``other``, then ``self``. An undetermined axis of either is carried over
+        (``self``'s first), expressed in the output frame."""
+        free = self.free_axis
+        if free is None and other.free_axis is not None:
+            free = self.R @ other.free_axis
+        return Pose(self.R @ other.R, self.R @ other.t + self.t, free_axis=free,
+                    degenerate=self.degenerate or other.degenerate)
+
+    def inverse(self) -> Pose:
+        return Pose(self.R.T, -self.R.T @ self.t)
+
+    def matrix(self) -> FloatArray:
+        """The 4x4 homogeneous matrix."""
+        m = np.eye(4)
+        m[:3, :3], m[:3, 3] = self.R, self.t
+        return m
+
+
+def _as_points(x: ArrayLike, name: str) -> FloatArray:
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (k, 3), got {np.shape(x)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} contains NaN or inf")
+    return arr
+
+
+def shortest_arc(u: ArrayLike, v: ArrayLike) -> FloatArray:
+    """The rotation of least angle taking unit vector ``u`` to unit vector ``v``.
+
+    For opposite vectors the rotation is by pi about the axis ``u x e``, with ``e`` the coordinate axis
+    least aligned with ``u`` (a fixed, documented choice).
+    """
+    u = np.asarray(u, dtype=float) / np.linalg.norm(u)
+    v = np.asarray(v, dtype=float) / np.linalg.norm(v)
+    c = float(np.dot(u, v))
+    if c < -1.0 + 1e-12:
+        e = np.eye(3)[int(np.argmin(np.abs(u)))]
+        axis = np.cross(u, e)
+        axis /= np.linalg.norm(axis)
+        return 2.0 * np.outer(axis, axis) - np.eye(3)
+    w = np.cross(u, v)
+    k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    return np.eye(3) + k + k @ k / (1.0 + c)
+
+
+def objective(R: ArrayLike, t: ArrayLike, xa: ArrayLike, na: ArrayLike, xb: ArrayLike, nb: ArrayLike,
+              alpha: float = 1.0) -> float:
+    """The eq. 1 objective for a given ``(R, t)``."""
+    R, t = np.asarray(R, float), np.asarray(t, float)
+    xa, na, xb, nb = (np.atleast_2d(np.asarray(v, float)) for v in (xa, na, xb, nb))
+    pos = xa @ R.T + t - xb
+    nrm = na @ R.T + nb
+    return float(np.sum(pos * pos) + alpha * np.sum(nrm * nrm))
+
+
+def align(xa: ArrayLike, na: ArrayLike, xb: ArrayLike, nb: ArrayLike, alpha: float = 1.0) -> Pose:
+    """Solve eq. 1: the pose taking part ``a``'s attachment points onto part ``b``'s.
+
+    Args:
+        xa: (k, 3) attachment positions on ``a`` (its frame).
+        na: (k, 3) unit attachment normals on ``a``.
+        xb: (k, 3) matching positions on ``b``.
+        nb: (k, 3) matching normals on ``b`` (mated normals end up opposite).
+        alpha: Weight of the normal term (>= 0).
+
+    Returns:
+        The :class:`Pose` ``(R, t)`` with ``R xa + t ≈ xb``; ``free_axis`` is set when the rotation about
+        one axis is undetermined (always for k = 1) and ``degenerate`` when the rotation is not
+        constrained at all (e.g. k = 1 with ``alpha = 0``).
+
+    Raises:
+        ValueError: on wrong shapes, mismatched counts, NaN / inf, or a negative ``alpha``.
+    """
+    xa, na, xb, nb = (_as_points(v, n) for v, n in ((xa, "xa"), (na, "na"), (xb, "xb"), (nb, "nb")))
+    k = len(xa)
+    if not (len(na) == len(xb) == len(nb) == k):
+        raise ValueError(f"xa, na, xb, nb need the same number of rows, got {k}, {len(na)}, {len(xb)}, {len(nb)}")
+    if not (np.isfinite(alpha) and alpha >= 0):
+        raise ValueError(f"alpha must be a finite number >= 0, got {alpha}")
+    ca, cb = xa.mean(axis=0), xb.mean(axis=0)
+    H = (xa - ca).T @ (xb - cb) - alpha * na.T @ nb
+    U, S, Vt = np.linalg.svd(H)
+    # What H would be worth if every term pulled the same way: the yardstick for "numerically zero".
+    data_scale = float(np.sum((xa - ca) ** 2) + np.sum((xb - cb) ** 2)) / 2.0 + alpha * k
+    free_axis: FloatArray | None = None
+    degenerate = False
+    if S[0] <= 1e-12 * data_scale:
+        R = np.eye(3)
+        degenerate = True
+    elif S[1] <= RANK_TOLERANCE * S[0]:
+        u, v = U[:, 0], Vt[0]
+        R = shortest_arc(u, v)
+        free_axis = v / np.linalg.norm(v)
+    else:
+        d = np.sign(np.linalg.det(Vt.T @ U.T)) or 1.0
+        R = Vt.T @ np.diag([1.0, 1.0, d]) @ U.T
+    t = cb - R @ ca
+    return Pose(R, t, cost=objective(R, t, xa, na, xb, nb, alpha), free_axis=free_axis, degenerate=degenerate)
+
+
+# ---- metrics (Table 3) -------------------------------------------------------------------------------
+
+
+def geodesic_distance(R1: ArrayLike, R2: ArrayLike) -> float:
+    """Angle (rad) of the rotation taking ``R1`` to ``R2``: ``arccos((tr(R1^T R2) - 1) / 2)``."""
+    R1, R2 = np.asarray(R1, float), np.asarray(R2, float)
+    c = (np.trace(R1.T @ R2) - 1.0) / 2.0
+    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def translation_rmse(t_pred: ArrayLike, t_true: ArrayLike) -> float:
+    """Root mean squared Euclidean error of (n, 3) translations (m)."""
+    d = np.atleast_2d(np.asarray(t_pred, float)) - np.atleast_2d(np.asarray(t_true, float))
+    return float(np.sqrt(np.mean(np.sum(d * d, axis=1))))
+
+
+def chamfer_distance(a: ArrayLike, b: ArrayLike) -> float:
+    """Symmetric Chamfer distance (m): mean nearest-neighbour distance a->b plus b->a (not squared)."""
+    a, b = _as_points(a, "a"), _as_points(b, "b")
+    da, _ = cKDTree(b).query(a)
+    db, _ = cKDTree(a).query(b)
+    return float(np.mean(da) + np.mean(db))
+
+
+class PoseMetrics(NamedTuple):
+    """Table 3 metrics averaged over parts: GD (rad), RMSE (m), CD (m), PA (share of parts)."""
+
+    gd: float
+    rmse: float
+    cd: float
+    pa: float
+
+
+def pose_metrics(pred: Mapping[str, Pose], true: Mapping[str, Pose], clouds: Mapping[str, ArrayLike],
+                 threshold: float = PART_ACCURACY_THRESHOLD) -> PoseMetrics:
+    """GD / RMSE / CD / PA of predicted part poses against the true ones.
+
+    Args:
+        pred: Predicted pose per part id.
+        true: Ground-truth pose per part id (same keys).
+        clouds: Point cloud per part in its own frame; CD compares it transformed by both poses.
+        threshold: Part accuracy counts parts with CD below this (m).
+    """
+    if set(pred) != set(true):
+        raise ValueError(f"pred and true must have the same parts; differ in {sorted(set(pred) ^ set(true))}")
+    ids = sorted(true)
+    gd = [geodesic_distance(pred[p].R, true[p].R) for p in ids]
+    rmse = translation_rmse([pred[p].t for p in ids], [true[p].t for p in ids])
+    cd = [chamfer_distance(pred[p].apply(clouds[p]), true[p].apply(clouds[p])) for p in ids]
+    return PoseMetrics(float(np.mean(gd)), rmse, float(np.mean(cd)), float(np.mean(np.array(cd) < threshold)))
+
+
+# ---- whole graphs ------------------------------------------------------------------------------------
+
+
+def align_graph(graph: AssemblyGraph, alpha: float = 1.0,
+                attachment_noise: Mapping[tuple[str, str], tuple[ArrayLike, ArrayLike]] | None = None) -> dict[str, Pose]:
+    """The assembled pose of every part, in the frame of the root's first leaf, from eq. 1 alone.
+
+    Sub-assemblies are aligned bottom-up: a node's frame is its first child's frame, and its other children
+    are placed along a breadth-first spanning tree of its connection edges, each edge solved with all its
+    instances at once. A pose placed through an under-determined edge keeps ``free_axis`` set (in the root
+    frame), so callers can see where the canonical choice was used.
+
+    Args:
+        graph: A validated assembly graph.
+        alpha: Normal weight of eq. 1.
+        attachment_noise: Optional ``(part, point) -> (position, normal)`` overrides, used to study how
+            attachment annotation errors propagate (the benchmark's noise sweep).
+    """
+    noise = dict(attachment_noise or {})
+
+    def attach(ref: AttachmentRef) -> tuple[ArrayLike, ArrayLike]:
+        return noise.get((ref.part, ref.point)) or graph.attachment(ref)
+
+    def frame(node: str) -> dict[str, Pose]:
+        kids = graph.children.get(node, ())
+        if not kids:
+            return {node: Pose.identity()}
+        sub = {k: frame(k) for k in kids}
+        placed: dict[str, Pose] = {kids[0]: Pose.identity()}
+        edges = [e for e in graph.connections if e.nodes[0] in sub and e.nodes[1] in sub]
+        while len(placed) < len(kids):
+            for e in edges:
+                a, b = e.nodes
+                if (a in placed) == (b in placed):
+                    continue
+                anchor, moving = (a, b) if a in placed else (b, a)
+                refs_anchor = [i.attachment_1 if anchor == a else i.attachment_2 for i in e.instances]
+                refs_moving = [i.attachment_2 if anchor == a else i.attachment_1 for i in e.instances]
+                anchor_frame = {p: placed[anchor].compose(q) for p, q in sub[anchor].items()}
+                xb, nb = _points_from(attach, refs_anchor, anchor_frame)
+                xa, na = _points_from(attach, refs_moving, sub[moving])
+                placed[moving] = align(xa, na, xb, nb, alpha)
+                break
+            else:  # pragma: no cover - validate() guarantees connected children
+                raise ValueError(f"children of {node!r} are not connected")
+        return {p: placed[k].compose(q) for k in kids for p, q in sub[k].items()}
+
+    return frame(graph.root)
+
+
+def _points_from(attach: Callable[[AttachmentRef], tuple[ArrayLike, ArrayLike]], refs: list[AttachmentRef],
+                 frame: Mapping[str, Pose]) -> tuple[FloatArray, FloatArray]:
+    """Positions and normals of ``refs``, mapped through each part's pose in ``frame``."""
+    pos, nrm = [], []
+    for ref in refs:
+        x, n = attach(ref)
+        pos.append(frame[ref.part].apply(x))
+        nrm.append(frame[ref.part].rotate(n))
+    return np.array(pos), np.array(nrm)
+
+
+def connector_poses(graph: AssemblyGraph, part_poses: Mapping[str, Pose]) -> dict[str, Pose]:
+    """The seated pose of every connector (dowel / screw instance), in the frame of ``part_poses``.
+
+    Each connector is aligned to the attachment its operation names on the fixed side (a dowel's
+    ``lower`` end into its hole, a screw's ``shank`` point onto the threaded part's attachment).
+    """
+    out: dict[str, Pose] = {}
+    for op in graph.operations():
+        if op.stage not in ("connector_insertion", "fastening"):
+            continue
+        fixed_ref, conn_ref = op.pairs[0]
+        xb, nb = _points_from(graph.attachment, [fixed_ref], part_poses)
+        xa, na = graph.attachment(conn_ref)
+        out[conn_ref.part] = align(xa, na, xb, nb)
+    return out
