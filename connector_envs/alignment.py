@@ -17,7 +17,7 @@ rotation that makes the normals opposite); :attr:`Pose.free_axis` names the unde
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -266,7 +266,11 @@ def align_graph(graph: AssemblyGraph, alpha: float = 1.0,
                 anchor_frame = {p: placed[anchor].compose(q) for p, q in sub[anchor].items()}
                 xb, nb = _points_from(attach, refs_anchor, anchor_frame)
                 xa, na = _points_from(attach, refs_moving, sub[moving])
-                placed[moving] = align(xa, na, xb, nb, alpha)
+                pose = align(xa, na, xb, nb, alpha)
+                if pose.free_axis is None and placed[anchor].free_axis is not None:
+                    # placed relative to something whose rotation was a canonical choice: say so
+                    pose = replace(pose, free_axis=placed[anchor].free_axis)
+                placed[moving] = pose
                 break
             else:  # pragma: no cover - validate() guarantees connected children
                 raise ValueError(f"children of {node!r} are not connected")
@@ -301,3 +305,22 @@ def connector_poses(graph: AssemblyGraph, part_poses: Mapping[str, Pose]) -> dic
         xa, na = graph.attachment(conn_ref)
         out[conn_ref.part] = align(xa, na, xb, nb)
     return out
+
+
+def noisy_alignment_metrics(graph: AssemblyGraph, noise: float, clouds: Mapping[str, ArrayLike], trials: int = 20,
+                            seed: int = 0, alpha: float = 1.0) -> PoseMetrics:
+    """Table 3 metrics of :func:`align_graph` when every attachment position carries annotation noise.
+
+    Each trial adds independent Gaussian noise of standard deviation ``noise`` (m, per axis) to every
+    attachment position; normals stay exact. The noise-free alignment is the ground truth.
+    """
+    rng = np.random.default_rng(seed)
+    truth = align_graph(graph, alpha)
+    rows = []
+    for _ in range(trials):
+        overrides = {
+            (p.id, a.id): (np.asarray(a.position) + rng.normal(scale=noise, size=3), a.normal)
+            for p in graph.parts for a in p.attachments
+        }
+        rows.append(pose_metrics(align_graph(graph, alpha, overrides), truth, clouds))
+    return PoseMetrics(*np.mean(np.array(rows), axis=0).tolist())

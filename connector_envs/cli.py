@@ -1,0 +1,66 @@
+"""The ``connector-envs`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from .graph import GraphError, load_graph
+
+
+def _graph_cmd(args: argparse.Namespace) -> int:
+    graph = load_graph(args.graph)
+    if args.action == "validate":
+        print(f"{args.graph}: valid ({len(graph.parts)} parts, {len(graph.operations())} operations)")
+    elif args.action == "ops":
+        from .plotting import describe
+
+        for op in graph.operations():
+            deps = ",".join(str(d + 1) for d in op.depends_on) or "-"
+            print(f"{describe(op):60s} after {deps}")
+    else:
+        from .plotting import draw_graph
+
+        out = Path(args.out or Path(args.graph).with_suffix(".png").name)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        draw_graph(graph, out)
+        print(f"wrote {out}")
+    return 0
+
+
+def _demo_cmd(args: argparse.Namespace) -> int:
+    from .demo import run_demo
+
+    run_demo(Path(args.out))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="connector-envs", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    g = sub.add_parser("graph", help="inspect an assembly graph JSON")
+    g.add_argument("action", choices=("show", "validate", "ops"), help="draw it, check it, or list its operations")
+    g.add_argument("graph", help="path to a graph JSON")
+    g.add_argument("--out", help="image to write for 'show' (default: <graph name>.png)")
+    g.set_defaults(func=_graph_cmd)
+
+    d = sub.add_parser("demo", help="end-to-end example: graphs, operations, pose alignment, drawings")
+    d.add_argument("--out", default="out/demo", help="folder for the pictures")
+    d.set_defaults(func=_demo_cmd)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (GraphError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

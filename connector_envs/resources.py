@@ -1,0 +1,26 @@
+"""Where the shipped data lives: ``graphs/`` and ``assets/`` at the repository root in a checkout, mapped
+into the wheel as ``connector_envs.data.graphs`` / ``connector_envs.data.assets`` when installed."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+_CHECKOUT = Path(__file__).resolve().parent.parent
+
+
+def _root(folder: str) -> Path:
+    local = _CHECKOUT / folder
+    if local.is_dir() and (_CHECKOUT / "pyproject.toml").is_file():
+        return local
+    return Path(str(resources.files(f"connector_envs.data.{folder}")))
+
+
+def graphs_dir() -> Path:
+    """Folder holding the task graphs ``<task>.json``."""
+    return _root("graphs")
+
+
+def assets_dir() -> Path:
+    """Folder holding one Menagerie-style sub-folder per task."""
+    return _root("assets")
