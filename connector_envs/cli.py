@@ -30,6 +30,19 @@ def _graph_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def _build_assets_cmd(args: argparse.Namespace) -> int:
+    from .build_assets import build_all, check
+
+    if args.check:
+        diffs = check(args.tasks)
+        for name, files in diffs.items():
+            print(f"{name}: {'reproduced' if not files else 'DIFFERS: ' + ', '.join(files)}")
+        return 0 if not any(diffs.values()) else 1
+    for name in build_all(args.tasks):
+        print(f"wrote assets/{name} and graphs/{name}.json")
+    return 0
+
+
 def _demo_cmd(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
@@ -47,6 +60,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--out", help="image to write for 'show' (default: <graph name>.png)")
     g.set_defaults(func=_graph_cmd)
 
+    b = sub.add_parser("build-assets", help="regenerate the shipped tasks' assets and graphs (deterministic)")
+    b.add_argument("--tasks", nargs="+", help="subset of tasks (default: all)")
+    b.add_argument("--check", action="store_true", help="rebuild in a temporary folder and compare hashes")
+    b.set_defaults(func=_build_assets_cmd)
+
     d = sub.add_parser("demo", help="end-to-end example: graphs, operations, pose alignment, drawings")
     d.add_argument("--out", default="out/demo", help="folder for the pictures")
     d.set_defaults(func=_demo_cmd)
@@ -57,7 +75,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (GraphError, FileNotFoundError) as exc:
+    except (GraphError, FileNotFoundError, KeyError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

@@ -129,6 +129,10 @@ class PartGeometry:
         self.features.append(feature)
         return feature
 
+    def sorted_features(self) -> list[Attachment]:
+        """Features by id: identical parts give identical files whatever order they were declared in."""
+        return sorted(self.features, key=lambda f: f.id)
+
     def _host(self, f: Attachment, axis: int, sign: int) -> int:
         """Index of the body box whose face (normal ``sign * e_axis``) carries the feature."""
         p = np.asarray(f.position)
@@ -158,7 +162,7 @@ class PartGeometry:
         sectors: list[ConvexPiece] = []
         cylinders: list[Cylinder] = []
         zones_by_box: dict[int, list[tuple[NDArray[np.float64], NDArray[np.float64]]]] = {}
-        for f in self.features:
+        for f in self.sorted_features():
             axis, sign = _axis_of(f.normal)
             host = self._host(f, axis, sign)
             b = self.boxes[host]
@@ -206,7 +210,7 @@ class PartGeometry:
                 solids.append(mf.Manifold.cube(list(b.size), True).translate(list(b.center)))
         body = mf.Manifold.batch_boolean(solids, mf.OpType.Add)
         cuts, adds = [], []
-        for f in self.features:
+        for f in self.sorted_features():
             axis, sign = _axis_of(f.normal)
             assert f.diameter is not None and f.depth is not None
             eps = 1e-4  # cut slightly beyond the face so that no sliver remains
@@ -423,3 +427,30 @@ def _dedupe(vals: set[float], tol: float = 1e-9) -> list[float]:
             out.append(v)
     return out
 
+
+
+def feature_frame(normal: Vec3) -> NDArray[np.float64]:
+    """Rotation whose z axis is ``normal`` (shortest arc from +z): the frame features are built in."""
+    from .alignment import shortest_arc
+
+    return shortest_arc([0.0, 0.0, 1.0], np.asarray(normal, dtype=float))
+
+
+def hole_wall(f: Attachment, half_width: float) -> tuple[list[ConvexPiece], NDArray[np.float64], NDArray[np.float64]]:
+    """Analytic wall of a round hole of any orientation, for meshes that are not made of boxes.
+
+    Returns the ``HOLE_SEGMENTS`` sector prisms (part frame) filling a square prism of ``half_width``
+    around the hole from its mouth to its depth, and that prism's 8 corners and the rotation used, so the
+    caller can cut the prism out of the mesh it decomposes otherwise.
+    """
+    assert f.diameter is not None and f.depth is not None
+    R = feature_frame(f.normal)
+    p = np.asarray(f.position, dtype=float)
+    local = Attachment(f.id, f.kind, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), f.diameter, f.depth)
+    lo, hi = np.array([-half_width, -half_width, -f.depth]), np.array([half_width, half_width, 0.0])
+    pieces = [
+        ConvexPiece(tuple(tuple(float(a) for a in R @ np.asarray(v) + p) for v in piece.vertices))
+        for piece in _sector_prisms(local, lo, hi, axis=2, sign=1)
+    ]
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    return pieces, corners @ R.T + p, R

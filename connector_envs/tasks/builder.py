@@ -200,7 +200,7 @@ class TaskBuilder:
             "connectors": [_spec_dict(c) for c in self._connectors.values()],
             "parts": [
                 {"id": p.id, "name": p.name, "geometry": f"meshes/{p.id}.obj",
-                 "attachments": [_attachment_dict(a) for a in p.geometry.features]}
+                 "attachments": [_attachment_dict(a) for a in p.geometry.sorted_features()]}
                 for p in self._parts.values()
             ],
             "assemblies": [{"id": a, "name": n} for a, n, _ in self._assemblies],

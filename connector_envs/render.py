@@ -1,0 +1,92 @@
+"""Offscreen pictures of tasks: assembled and exploded renders with attachment points marked.
+
+Headless rendering needs ``MUJOCO_GL=egl`` (or ``osmesa``) set before MuJoCo creates a context; the
+functions here set ``egl`` when nothing is set.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .alignment import Pose
+from .model import assembled_poses, assembled_scene
+from .task import Task
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+
+
+def _camera(center: np.ndarray, extent: float, azimuth: float = 135.0, elevation: float = -25.0) -> mujoco.MjvCamera:
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = center
+    cam.distance = 1.9 * extent
+    cam.azimuth = azimuth
+    cam.elevation = elevation
+    return cam
+
+
+def render_scene(spec: mujoco.MjSpec, width: int = 960, height: int = 720, show_sites: bool = False,
+                 azimuth: float = 135.0, elevation: float = -25.0) -> np.ndarray:
+    """Render a spec from a camera framing all its bodies; returns an (h, w, 3) uint8 image."""
+    spec.visual.global_.offwidth = max(width, 640)
+    spec.visual.global_.offheight = max(height, 480)
+    spec.visual.quality.shadowsize = 0
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+                     rgb1=[0.85, 0.9, 0.97], rgb2=[0.55, 0.62, 0.72], width=64, height=64)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    pts = data.xpos[1:]
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    extent = float(max(np.linalg.norm(hi - lo), 0.02))
+    model.site_size[:, 0] = 0.008 * extent  # attachment markers scale with the product
+    opt = mujoco.MjvOption()
+    opt.sitegroup[4] = 1 if show_sites else 0
+    with mujoco.Renderer(model, height, width) as renderer:
+        renderer.update_scene(data, camera=_camera((lo + hi) / 2, extent, azimuth, elevation), scene_option=opt)
+        return renderer.render().copy()
+
+
+def exploded_poses(task: Task, factor: float = 0.8) -> tuple[dict[str, Pose], dict[str, Pose]]:
+    """Parts pushed away from the product's centre; connectors ride with the part they enter first and
+    stand out of it along their axis."""
+    parts, connectors = assembled_poses(task)
+    center = np.mean([p.t for p in parts.values()], axis=0)
+    offset = {pid: (p.t - center) * factor for pid, p in parts.items()}
+    # keep everything above the floor: the lowest part stays at its assembled height
+    lift = min(p.t[2] for p in parts.values()) - min(p.t[2] + offset[pid][2] for pid, p in parts.items())
+    offset = {pid: o + np.array([0.0, 0.0, lift]) for pid, o in offset.items()}
+    out_parts = {pid: Pose(p.R, p.t + offset[pid]) for pid, p in parts.items()}
+    out_conn = {}
+    for iid, pose in connectors.items():
+        inst = task.graph.instance_by_id[iid]
+        spec = task.graph.connector_by_id[inst.connector or ""]
+        shift = offset[inst.attachment_1.part] + pose.R[:, 2] * spec.length * 0.8
+        out_conn[iid] = Pose(pose.R, pose.t + shift)
+    return out_parts, out_conn
+
+
+def render_task_pictures(task: Task, out: Path, width: int = 960, height: int = 720) -> list[Path]:
+    """Write ``assembled.png``, ``exploded.png`` (attachment points marked) and ``graph.png``."""
+    import matplotlib.pyplot as plt
+
+    from .plotting import draw_graph
+
+    out.mkdir(parents=True, exist_ok=True)
+    parts, connectors = assembled_poses(task)
+    written = []
+    img = render_scene(assembled_scene(task, parts, connectors), width, height)
+    plt.imsave(out / "assembled.png", img)
+    written.append(out / "assembled.png")
+    ep, ec = exploded_poses(task)
+    img = render_scene(assembled_scene(task, ep, ec), width, height, show_sites=True)
+    plt.imsave(out / "exploded.png", img)
+    written.append(out / "exploded.png")
+    draw_graph(task.graph, out / "graph.png", title=None)
+    written.append(out / "graph.png")
+    return written

@@ -1,0 +1,145 @@
+"""Loading a task: its graph plus what the simulator needs (meshes, collision pieces, inertia, poses).
+
+A task folder (``assets/<task>/``, Menagerie style) holds ``task.json``, ``meshes/``, ``collision/``,
+``manifest.json`` and a README; the graph lives in ``graphs/<task>.json`` for shipped tasks or beside
+``task.json`` as ``graph.json`` for a bring-your-own task.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .alignment import Pose
+from .graph import AssemblyGraph, load_graph
+from .resources import assets_dir, graphs_dir
+
+#: The benchmark tasks of Table 2, in the paper's order.
+TASKS: tuple[str, ...] = ("chair", "shoe_shelf", "plane", "lego_figure")
+
+
+class UnknownTaskError(KeyError):
+    """Raised for a task name that is not shipped; the message lists the valid names."""
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+@dataclass(frozen=True, eq=False)
+class CollisionPieces:
+    """Convex collision geometry of a part, in its frame (m).
+
+    Attributes:
+        boxes: (n, 6) rows ``centre(3), half extents(3)``, axis-aligned.
+        cylinders: (n, 8) rows ``centre(3), unit axis(3), radius, half length``.
+        convex: vertex arrays (k, 3) of convex pieces.
+    """
+
+    boxes: np.ndarray
+    cylinders: np.ndarray
+    convex: tuple[np.ndarray, ...]
+
+    @staticmethod
+    def from_json(data: dict[str, Any]) -> CollisionPieces:
+        return CollisionPieces(
+            np.asarray(data["boxes"], dtype=float).reshape(-1, 6),
+            np.asarray(data["cylinders"], dtype=float).reshape(-1, 8),
+            tuple(np.asarray(v, dtype=float) for v in data["convex"]),
+        )
+
+    def __len__(self) -> int:
+        return len(self.boxes) + len(self.cylinders) + len(self.convex)
+
+
+@dataclass(frozen=True, eq=False)
+class Inertial:
+    """Mass (kg), centre of mass (part frame) and full inertia ``ixx iyy izz ixy ixz iyz`` (kg m^2)."""
+
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class PartAsset:
+    """One part as the simulator sees it. ``pose`` is its placement in the assembled product."""
+
+    id: str
+    visual: Path
+    collision: CollisionPieces
+    inertial: Inertial
+    pose: Pose
+    material: str
+
+
+@dataclass(frozen=True, eq=False)
+class ConnectorAsset:
+    """A connector kind: its visual mesh, dimensions and mass (the collision shape follows the spec)."""
+
+    id: str
+    visual: Path
+    mass: float
+    head_diameter: float | None = None
+    head_height: float | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """A loadable assembly task."""
+
+    name: str
+    title: str
+    graph: AssemblyGraph
+    folder: Path
+    parts: dict[str, PartAsset]
+    connectors: dict[str, ConnectorAsset]
+    parameters: dict[str, Any]
+
+
+def load_task(name: str | os.PathLike[str]) -> Task:
+    """Load a shipped task by name (see :data:`TASKS`) or a bring-your-own task from its folder.
+
+    Raises:
+        UnknownTaskError: for a name that is neither a shipped task nor a task folder.
+    """
+    folder = Path(name)
+    if isinstance(name, str) and name in TASKS:
+        folder = assets_dir() / name
+        graph_path = graphs_dir() / f"{name}.json"
+    elif folder.is_dir() and (folder / "task.json").is_file():
+        graph_path = folder / "graph.json"
+    else:
+        raise UnknownTaskError(f"unknown task {str(name)!r}; valid tasks: {', '.join(TASKS)} (or a folder with task.json)")
+    return _load_folder(folder, load_graph(graph_path))
+
+
+def _pose(d: dict[str, Any]) -> Pose:
+    return Pose(np.asarray(d["R"], dtype=float), np.asarray(d["t"], dtype=float))
+
+
+def _load_folder(folder: Path, graph: AssemblyGraph) -> Task:
+    meta = json.loads((folder / "task.json").read_text())
+    parts = {}
+    for pid, p in meta["parts"].items():
+        inertial = p["inertial"]
+        parts[pid] = PartAsset(
+            id=pid,
+            visual=folder / p["visual"],
+            collision=CollisionPieces.from_json(json.loads((folder / p["collision"]).read_text())),
+            inertial=Inertial(inertial["mass"], np.asarray(inertial["com"]), np.asarray(inertial["inertia"])),
+            pose=_pose(p["pose"]),
+            material=p.get("material", "wood"),
+        )
+    missing = sorted(set(graph.part_by_id) - set(parts))
+    if missing:
+        raise ValueError(f"{folder}/task.json lacks parts {missing} that the graph names")
+    connectors = {
+        cid: ConnectorAsset(cid, folder / c["visual"], c["mass"], c.get("head_diameter"), c.get("head_height"))
+        for cid, c in meta.get("connectors", {}).items()
+    }
+    return Task(meta["name"], meta["title"], graph, folder, parts, connectors, meta.get("parameters", {}))

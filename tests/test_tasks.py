@@ -1,0 +1,163 @@
+"""The four benchmark tasks: Table 2 counts, mating geometry, open holes, reproducible assets."""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+
+import mujoco
+import numpy as np
+import pytest
+
+from connector_envs.alignment import Pose, align_graph
+from connector_envs.build_assets import check, file_hashes
+from connector_envs.model import aligned_poses, assembled_poses, assembled_scene
+from connector_envs.resources import assets_dir
+from connector_envs.task import TASKS, UnknownTaskError, load_task
+
+TABLE2 = {  # parts, steps, connector types present
+    "shoe_shelf": (4, 11, {"mortise_tenon", "screw"}),
+    "chair": (6, 22, {"mortise_tenon", "dowel", "screw"}),
+    "lego_figure": (9, 8, {"mortise_tenon"}),
+    "plane": (11, 12, {"mortise_tenon", "dowel"}),
+}
+
+
+@pytest.fixture(scope="module", params=TASKS)
+def task(request):
+    return load_task(request.param)
+
+
+def test_table2_counts(task):
+    parts, steps, types = TABLE2[task.name]
+    ops = task.graph.operations()
+    assert len(task.graph.parts) == parts
+    assert len(ops) == steps
+    assert {o.type for o in ops} == types
+    assert {i.type for e in task.graph.connections for i in e.instances} == types
+
+
+def test_unknown_task_lists_valid_names():
+    with pytest.raises(UnknownTaskError) as err:
+        load_task("table")
+    for name in TASKS:
+        assert name in str(err.value)
+
+
+def test_aligned_configuration_mates_every_pair(task):
+    g = task.graph
+    poses = align_graph(g)
+    for edge in g.connections:
+        for inst in edge.instances:
+            (x1, n1), (x2, n2) = g.attachment(inst.attachment_1), g.attachment(inst.attachment_2)
+            p1, p2 = poses[inst.attachment_1.part], poses[inst.attachment_2.part]
+            assert np.linalg.norm(p1.apply(x1) - p2.apply(x2)) < 1e-6
+            np.testing.assert_allclose(p1.rotate(n1), -p2.rotate(n2), atol=1e-9)
+
+
+def test_pose_alignment_reproduces_the_design(task):
+    design = {pid: p.pose for pid, p in task.parts.items()}
+    for pid, pose in aligned_poses(task).items():
+        np.testing.assert_allclose(pose.R, design[pid].R, atol=1e-9)
+        np.testing.assert_allclose(pose.t, design[pid].t, atol=1e-9)
+
+
+def test_each_insertion_has_one_axis(task):
+    """All pairs an operation mates share one insertion direction (it can be done top-down)."""
+    g = task.graph
+    poses, connectors = assembled_poses(task)
+    frames = {**poses, **connectors}
+    for op in g.operations():
+        axes = [frames[a.part].rotate(g.attachment(a)[1]) for a, _ in op.pairs]
+        for axis in axes[1:]:
+            np.testing.assert_allclose(axis, axes[0], atol=1e-9)
+
+
+def _contacts(model, data):
+    name = lambda g: mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g)  # noqa: E731
+    return [(name(c.geom1), name(c.geom2), c.dist) for c in data.contact[: data.ncon]]
+
+
+def _forward(task, parts, connectors=None, **kw):
+    model = assembled_scene(task, parts, connectors, **kw).compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    return model, data
+
+
+def test_assembled_configuration_does_not_interpenetrate(task):
+    parts, connectors = assembled_poses(task)
+    model, data = _forward(task, parts, connectors)
+    assert data.ncon > 0  # faces that touch do report contacts: the check is live
+    deepest = min(d for _, _, d in _contacts(model, data))
+    assert deepest > -1e-4, f"penetration of {-deepest * 1000:.3f} mm"
+
+
+def test_connectors_sit_in_their_holes_without_touching_a_wall(task):
+    parts, connectors = assembled_poses(task)
+    if not connectors:
+        pytest.skip("no dowels or screws in this task")
+    model, data = _forward(task, parts, connectors)
+    touching = [c for c in _contacts(model, data) if "shank" in c[0] or "shank" in c[1]]
+    assert touching == []
+    # Control: 1.1x too thick, the same connectors do hit the walls.
+    model, data = _forward(task, parts, connectors, connector_scale=1.1)
+    assert any("shank" in a or "shank" in b for a, b, _ in _contacts(model, data))
+
+
+def _offset(pose: Pose, delta: np.ndarray) -> Pose:
+    return Pose(pose.R, pose.t + delta)
+
+
+def test_tenons_pegs_and_studs_are_really_open(task):
+    """Backing the pin part off its hole by 0.5 mm leaves no contact at all (the hole is open around the
+    pin); pushing it sideways by 0.4 mm (more than the clearance) makes the pin hit the hole wall."""
+    g = task.graph
+    design, _ = assembled_poses(task)
+    for edge in g.connections:
+        for inst in edge.instances:
+            if inst.type != "mortise_tenon":
+                continue
+            refs = (inst.attachment_1, inst.attachment_2)
+            kinds = [g.part_by_id[r.part].attachment_by_id[r.point].kind for r in refs]
+            hole, pin = refs if kinds[1] in ("tenon", "peg", "stud") else refs[::-1]
+            normal = design[hole.part].rotate(g.attachment(hole)[1])  # out of the hole part, towards the pin
+            side = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+            side /= np.linalg.norm(side)
+            two = {hole.part: design[hole.part]}
+            model, data = _forward(task, {**two, pin.part: _offset(design[pin.part], 0.5e-3 * normal)}, floor=False)
+            assert _contacts(model, data) == [], f"{inst.id}: {hole} is not open"
+            model, data = _forward(task, {**two, pin.part: _offset(design[pin.part], 0.5e-3 * normal + 0.4e-3 * side)},
+                                   floor=False)
+            assert _contacts(model, data), f"{inst.id}: no wall around {hole}"
+
+
+def test_equivalent_parts_are_truly_identical(task):
+    hashes = file_hashes(task.folder)
+    for a, b in task.graph.equivalence:
+        assert hashes[f"meshes/{a}.obj"] == hashes[f"meshes/{b}.obj"]
+        assert hashes[f"collision/{a}.json"] == hashes[f"collision/{b}.json"]
+
+
+def test_committed_files_match_their_manifest(task):
+    manifest = json.loads((task.folder / "manifest.json").read_text())["sha256"]
+    actual = file_hashes(task.folder)
+    assert {k: v for k, v in manifest.items() if not k.startswith("graph:")} == actual
+
+
+def test_regenerating_assets_reproduces_the_manifests():
+    assert check() == {name: [] for name in ("chair", "shoe_shelf", "plane", "lego_figure")}
+
+
+def test_assets_folder_has_one_folder_per_task():
+    assert sorted(p.name for p in assets_dir().iterdir() if p.is_dir() and not p.name.startswith("_")) == sorted(TASKS)
+
+
+def test_clearances_are_below_perturbation_and_success_threshold(task):
+    from connector_envs.tasks.builder import CLEARANCE
+
+    assert max(CLEARANCE.values()) < 0.003  # insertion needs search at 3 mm perturbation
+    for c in ("dowel", "tenon", "peg", "stud", "screw_pilot"):
+        assert CLEARANCE[c] < 0.2e-3  # a seated part can meet the 0.2 mm success threshold
+    counts = Counter(a.kind for p in task.graph.parts for a in p.attachments)
+    assert sum(counts.values()) > 0
