@@ -75,8 +75,12 @@ class Pose:
         free = self.free_axis
         if free is None and other.free_axis is not None:
             free = self.R @ other.free_axis
-        return Pose(self.R @ other.R, self.R @ other.t + self.t, free_axis=free,
-                    degenerate=self.degenerate or other.degenerate)
+        return Pose(
+            self.R @ other.R,
+            self.R @ other.t + self.t,
+            free_axis=free,
+            degenerate=self.degenerate or other.degenerate,
+        )
 
     def inverse(self) -> Pose:
         return Pose(self.R.T, -self.R.T @ self.t)
@@ -118,8 +122,9 @@ def shortest_arc(u: ArrayLike, v: ArrayLike) -> FloatArray:
     return np.eye(3) + k + k @ k / (1.0 + c)
 
 
-def objective(R: ArrayLike, t: ArrayLike, xa: ArrayLike, na: ArrayLike, xb: ArrayLike, nb: ArrayLike,
-              alpha: float = 1.0) -> float:
+def objective(
+    R: ArrayLike, t: ArrayLike, xa: ArrayLike, na: ArrayLike, xb: ArrayLike, nb: ArrayLike, alpha: float = 1.0
+) -> float:
     """The eq. 1 objective for a given ``(R, t)``."""
     R, t = np.asarray(R, float), np.asarray(t, float)
     xa, na, xb, nb = (np.atleast_2d(np.asarray(v, float)) for v in (xa, na, xb, nb))
@@ -149,7 +154,9 @@ def align(xa: ArrayLike, na: ArrayLike, xb: ArrayLike, nb: ArrayLike, alpha: flo
     xa, na, xb, nb = (_as_points(v, n) for v, n in ((xa, "xa"), (na, "na"), (xb, "xb"), (nb, "nb")))
     k = len(xa)
     if not (len(na) == len(xb) == len(nb) == k):
-        raise ValueError(f"xa, na, xb, nb need the same number of rows, got {k}, {len(na)}, {len(xb)}, {len(nb)}")
+        raise ValueError(
+            f"xa, na, xb, nb need the same number of rows, got {k}, {len(na)}, {len(xb)}, {len(nb)}"
+        )
     if not (np.isfinite(alpha) and alpha >= 0):
         raise ValueError(f"alpha must be a finite number >= 0, got {alpha}")
     ca, cb = xa.mean(axis=0), xb.mean(axis=0)
@@ -206,8 +213,12 @@ class PoseMetrics(NamedTuple):
     pa: float
 
 
-def pose_metrics(pred: Mapping[str, Pose], true: Mapping[str, Pose], clouds: Mapping[str, ArrayLike],
-                 threshold: float = PART_ACCURACY_THRESHOLD) -> PoseMetrics:
+def pose_metrics(
+    pred: Mapping[str, Pose],
+    true: Mapping[str, Pose],
+    clouds: Mapping[str, ArrayLike],
+    threshold: float = PART_ACCURACY_THRESHOLD,
+) -> PoseMetrics:
     """GD / RMSE / CD / PA of predicted part poses against the true ones.
 
     Args:
@@ -228,8 +239,11 @@ def pose_metrics(pred: Mapping[str, Pose], true: Mapping[str, Pose], clouds: Map
 # ---- whole graphs ------------------------------------------------------------------------------------
 
 
-def align_graph(graph: AssemblyGraph, alpha: float = 1.0,
-                attachment_noise: Mapping[tuple[str, str], tuple[ArrayLike, ArrayLike]] | None = None) -> dict[str, Pose]:
+def align_graph(
+    graph: AssemblyGraph,
+    alpha: float = 1.0,
+    attachment_noise: Mapping[tuple[str, str], tuple[ArrayLike, ArrayLike]] | None = None,
+) -> dict[str, Pose]:
     """The assembled pose of every part, in the frame of the root's first leaf, from eq. 1 alone.
 
     Sub-assemblies are aligned bottom-up: a node's frame is its first child's frame, and its other children
@@ -279,8 +293,11 @@ def align_graph(graph: AssemblyGraph, alpha: float = 1.0,
     return frame(graph.root)
 
 
-def _points_from(attach: Callable[[AttachmentRef], tuple[ArrayLike, ArrayLike]], refs: list[AttachmentRef],
-                 frame: Mapping[str, Pose]) -> tuple[FloatArray, FloatArray]:
+def _points_from(
+    attach: Callable[[AttachmentRef], tuple[ArrayLike, ArrayLike]],
+    refs: list[AttachmentRef],
+    frame: Mapping[str, Pose],
+) -> tuple[FloatArray, FloatArray]:
     """Positions and normals of ``refs``, mapped through each part's pose in ``frame``."""
     pos, nrm = [], []
     for ref in refs:
@@ -307,8 +324,14 @@ def connector_poses(graph: AssemblyGraph, part_poses: Mapping[str, Pose]) -> dic
     return out
 
 
-def noisy_alignment_metrics(graph: AssemblyGraph, noise: float, clouds: Mapping[str, ArrayLike], trials: int = 20,
-                            seed: int = 0, alpha: float = 1.0) -> PoseMetrics:
+def noisy_alignment_metrics(
+    graph: AssemblyGraph,
+    noise: float,
+    clouds: Mapping[str, ArrayLike],
+    trials: int = 20,
+    seed: int = 0,
+    alpha: float = 1.0,
+) -> PoseMetrics:
     """Table 3 metrics of :func:`align_graph` when every attachment position carries annotation noise.
 
     Each trial adds independent Gaussian noise of standard deviation ``noise`` (m, per axis) to every
@@ -320,7 +343,8 @@ def noisy_alignment_metrics(graph: AssemblyGraph, noise: float, clouds: Mapping[
     for _ in range(trials):
         overrides = {
             (p.id, a.id): (np.asarray(a.position) + rng.normal(scale=noise, size=3), a.normal)
-            for p in graph.parts for a in p.attachments
+            for p in graph.parts
+            for a in p.attachments
         }
         rows.append(pose_metrics(align_graph(graph, alpha, overrides), truth, clouds))
     return PoseMetrics(*np.mean(np.array(rows), axis=0).tolist())

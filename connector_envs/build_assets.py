@@ -65,8 +65,11 @@ def _export_obj(mesh: Any, path: Path) -> None:
     import trimesh
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(trimesh.exchange.obj.export_obj(mesh, include_normals=False, include_color=False,
-                                                    include_texture=False, digits=8, header=None))
+    path.write_text(
+        trimesh.exchange.obj.export_obj(
+            mesh, include_normals=False, include_color=False, include_texture=False, digits=8, header=None
+        )
+    )
 
 
 def connector_mesh(spec: ConnectorSpec):  # -> trimesh.Trimesh
@@ -92,8 +95,16 @@ def connector_mass(spec: ConnectorSpec) -> float:
     return float(volume * DENSITY["beech"])
 
 
-def write_task_folder(folder: Path, name: str, title: str, graph: AssemblyGraph, parts: Iterable[PartOutput],
-                      parameters: Mapping[str, Any], readme: str, graph_path: Path) -> None:
+def write_task_folder(
+    folder: Path,
+    name: str,
+    title: str,
+    graph: AssemblyGraph,
+    parts: Iterable[PartOutput],
+    parameters: Mapping[str, Any],
+    readme: str,
+    graph_path: Path,
+) -> None:
     """Write one task folder (and its graph JSON at ``graph_path``) from scratch."""
     if folder.exists():
         shutil.rmtree(folder)
@@ -103,22 +114,35 @@ def write_task_folder(folder: Path, name: str, title: str, graph: AssemblyGraph,
     meta_parts: dict[str, Any] = {}
     for p in parts:
         _export_obj(p.visual, folder / "meshes" / f"{p.id}.obj")
-        _dump(folder / "collision" / f"{p.id}.json", {
-            "boxes": [[*b.center, *(np.asarray(b.size) / 2)] for b in p.boxes],
-            "cylinders": [[*c.center, *c.axis, c.radius, c.half_length] for c in p.cylinders],
-            "convex": [list(piece.vertices) for piece in p.convex],
-        })
+        _dump(
+            folder / "collision" / f"{p.id}.json",
+            {
+                "boxes": [[*b.center, *(np.asarray(b.size) / 2)] for b in p.boxes],
+                "cylinders": [[*c.center, *c.axis, c.radius, c.half_length] for c in p.cylinders],
+                "convex": [list(piece.vertices) for piece in p.convex],
+            },
+        )
         mesh = p.visual.copy()
         mesh.density = DENSITY[p.material]
         props = mesh.mass_properties
-        I = props["inertia"]
+        inertia = props["inertia"]
         meta_parts[p.id] = {
             "name": p.name,
             "visual": f"meshes/{p.id}.obj",
             "collision": f"collision/{p.id}.json",
             "material": p.material,
-            "inertial": {"mass": props["mass"], "com": props["center_mass"],
-                         "inertia": [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]},
+            "inertial": {
+                "mass": props["mass"],
+                "com": props["center_mass"],
+                "inertia": [
+                    inertia[0, 0],
+                    inertia[1, 1],
+                    inertia[2, 2],
+                    inertia[0, 1],
+                    inertia[0, 2],
+                    inertia[1, 2],
+                ],
+            },
             "pose": {"R": p.pose[0], "t": p.pose[1]},
         }
     connectors: dict[str, Any] = {}
@@ -126,10 +150,21 @@ def write_task_folder(folder: Path, name: str, title: str, graph: AssemblyGraph,
         _export_obj(connector_mesh(spec), folder / "meshes" / f"{spec.id}.obj")
         entry: dict[str, Any] = {"visual": f"meshes/{spec.id}.obj", "mass": connector_mass(spec)}
         if spec.type == "screw":
-            entry |= {"head_diameter": SCREW_HEAD[0] * spec.diameter, "head_height": SCREW_HEAD[1] * spec.diameter}
+            entry |= {
+                "head_diameter": SCREW_HEAD[0] * spec.diameter,
+                "head_height": SCREW_HEAD[1] * spec.diameter,
+            }
         connectors[spec.id] = entry
-    _dump(folder / "task.json", {"name": name, "title": title, "parts": meta_parts, "connectors": connectors,
-                                 "parameters": dict(parameters)})
+    _dump(
+        folder / "task.json",
+        {
+            "name": name,
+            "title": title,
+            "parts": meta_parts,
+            "connectors": connectors,
+            "parameters": dict(parameters),
+        },
+    )
     (folder / "README.md").write_text(readme)
     write_manifest(folder, graph_path)
 
@@ -192,8 +227,10 @@ def _readme(d: TaskDefinition, outputs: list[PartOutput]) -> str:
         mesh.density = DENSITY[p.material]
         n_att = len(d.graph.part_by_id[p.id].attachments)
         n_col = len(p.boxes) + len(p.convex) + len(p.cylinders)
-        lines.append(f"| `{p.id}` | {p.name} | {ext[0]:.1f} x {ext[1]:.1f} x {ext[2]:.1f} | "
-                     f"{mesh.mass * 1000:.1f} | {n_att} | {n_col} |")
+        lines.append(
+            f"| `{p.id}` | {p.name} | {ext[0]:.1f} x {ext[1]:.1f} x {ext[2]:.1f} | "
+            f"{mesh.mass * 1000:.1f} | {n_att} | {n_col} |"
+        )
     lines += [
         "",
         "## Clearances (per side)",
@@ -223,13 +260,27 @@ def part_outputs(d: TaskDefinition) -> list[PartOutput]:
     material = "abs" if d.name == "lego_figure" else "wood"
     for p in d.parts.values():
         boxes, convex, cylinders = p.geometry.collision()
-        out.append(PartOutput(p.id, p.name, p.geometry.visual_mesh(), boxes, convex, cylinders,
-                              (p.pose.R, p.pose.t), material))
+        out.append(
+            PartOutput(
+                p.id,
+                p.name,
+                p.geometry.visual_mesh(),
+                boxes,
+                convex,
+                cylinders,
+                (p.pose.R, p.pose.t),
+                material,
+            )
+        )
     return out
 
 
-def build_all(names: Iterable[str] | None = None, assets: Path | None = None, graphs: Path | None = None,
-              progress: bool = True) -> list[str]:
+def build_all(
+    names: Iterable[str] | None = None,
+    assets: Path | None = None,
+    graphs: Path | None = None,
+    progress: bool = True,
+) -> list[str]:
     """Regenerate the shipped tasks; returns the names written."""
     from tqdm import tqdm
 
@@ -242,8 +293,16 @@ def build_all(names: Iterable[str] | None = None, assets: Path | None = None, gr
     for name in tqdm(wanted, desc="build-assets", disable=not progress):
         d = defs[name]
         outputs = part_outputs(d)
-        write_task_folder(assets / name, d.name, d.title, d.graph, outputs, d.parameters, _readme(d, outputs),
-                          graphs / f"{name}.json")
+        write_task_folder(
+            assets / name,
+            d.name,
+            d.title,
+            d.graph,
+            outputs,
+            d.parameters,
+            _readme(d, outputs),
+            graphs / f"{name}.json",
+        )
     return wanted
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -43,6 +44,16 @@ def _build_assets_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def _render_tasks_cmd(args: argparse.Namespace) -> int:
+    from .render import render_task_pictures
+    from .task import TASKS, load_task
+
+    for name in args.tasks or TASKS:
+        for path in render_task_pictures(load_task(name), Path(args.out) / name):
+            print(f"wrote {path}")
+    return 0
+
+
 def _demo_cmd(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
@@ -55,7 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     g = sub.add_parser("graph", help="inspect an assembly graph JSON")
-    g.add_argument("action", choices=("show", "validate", "ops"), help="draw it, check it, or list its operations")
+    g.add_argument(
+        "action", choices=("show", "validate", "ops"), help="draw it, check it, or list its operations"
+    )
     g.add_argument("graph", help="path to a graph JSON")
     g.add_argument("--out", help="image to write for 'show' (default: <graph name>.png)")
     g.set_defaults(func=_graph_cmd)
@@ -65,6 +78,11 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--check", action="store_true", help="rebuild in a temporary folder and compare hashes")
     b.set_defaults(func=_build_assets_cmd)
 
+    r = sub.add_parser("render-tasks", help="assembled / exploded renders and graph drawings of the tasks")
+    r.add_argument("--tasks", nargs="+", help="subset of tasks (default: all)")
+    r.add_argument("--out", default="docs/tasks", help="output folder (one sub-folder per task)")
+    r.set_defaults(func=_render_tasks_cmd)
+
     d = sub.add_parser("demo", help="end-to-end example: graphs, operations, pose alignment, drawings")
     d.add_argument("--out", default="out/demo", help="folder for the pictures")
     d.set_defaults(func=_demo_cmd)
@@ -72,6 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    # Headless rendering: MuJoCo picks its OpenGL backend when first imported, so choose it here.
+    os.environ.setdefault("MUJOCO_GL", "egl")
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))

@@ -47,22 +47,27 @@ def _coacd(mesh: Any, threshold: float, cache: Path) -> list[np.ndarray]:
     """Convex hull vertex arrays of CoACD's decomposition of ``mesh``, cached on disk."""
     import coacd
 
-    key = hashlib.sha256(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes()
-                         + np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes()
-                         + f"{threshold}".encode()).hexdigest()
+    key = hashlib.sha256(
+        np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes()
+        + np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes()
+        + f"{threshold}".encode()
+    ).hexdigest()
     path = cache / f"{key}.json"
     if path.exists():
         return [np.asarray(v) for v in json.loads(path.read_text())]
     coacd.set_log_level("error")
-    parts = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)), threshold=threshold, seed=0)
+    parts = coacd.run_coacd(
+        coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)), threshold=threshold, seed=0
+    )
     hulls = [np.asarray(v, dtype=float) for v, _ in parts]
     cache.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps([h.tolist() for h in hulls]))
     return hulls
 
 
-def decompose_part(graph: AssemblyGraph, part_id: str, mesh: Any, threshold: float = 0.05,
-                   cache: Path | None = None) -> tuple[list[Box], list[ConvexPiece], list[Cylinder]]:
+def decompose_part(
+    graph: AssemblyGraph, part_id: str, mesh: Any, threshold: float = 0.05, cache: Path | None = None
+) -> tuple[list[Box], list[ConvexPiece], list[Cylinder]]:
     """Collision pieces of one user part: analytic at its declared features, CoACD for the rest.
 
     Each sized feature gets an axis-aligned *zone* (a hole's surrounding square prism, a mortise, the space
@@ -78,8 +83,10 @@ def decompose_part(graph: AssemblyGraph, part_id: str, mesh: Any, threshold: flo
             continue  # no size declared: left to CoACD
         n = np.asarray(a.normal, dtype=float)
         if np.count_nonzero(np.abs(n) > 1e-9) != 1:
-            raise PartGeometryError(f"{part_id}/{a.id}: analytic collision needs a normal along a part axis, got "
-                                    f"{a.normal}; give no diameter/depth to leave the feature to CoACD")
+            raise PartGeometryError(
+                f"{part_id}/{a.id}: analytic collision needs a normal along a part axis, got "
+                f"{a.normal}; give no diameter/depth to leave the feature to CoACD"
+            )
         p = np.asarray(a.position, dtype=float)
         R = feature_frame(a.normal)
         if a.kind in HOLE_KINDS and a.kind not in SQUARE_KINDS:
@@ -88,18 +95,35 @@ def decompose_part(graph: AssemblyGraph, part_id: str, mesh: Any, threshold: flo
             convex += pieces
         elif a.kind in HOLE_KINDS:  # a square mortise is its own zone
             h = a.diameter / 2
-            corners = np.array([[x, y, z] for x in (-h, h) for y in (-h, h) for z in (-a.depth, 0.0)]) @ R.T + p
+            corners = (
+                np.array([[x, y, z] for x in (-h, h) for y in (-h, h) for z in (-a.depth, 0.0)]) @ R.T + p
+            )
         else:  # protrusion: exact primitive, and the space around it cut from the mesh
             h = a.diameter / 2 + PROTRUSION_CUT_MARGIN
-            corners = np.array([[x, y, z] for x in (-h, h) for y in (-h, h)
-                                for z in (0.0, a.depth + PROTRUSION_CUT_MARGIN)]) @ R.T + p
+            corners = (
+                np.array(
+                    [
+                        [x, y, z]
+                        for x in (-h, h)
+                        for y in (-h, h)
+                        for z in (0.0, a.depth + PROTRUSION_CUT_MARGIN)
+                    ]
+                )
+                @ R.T
+                + p
+            )
             if a.kind in SQUARE_KINDS:
                 d = a.diameter / 2
-                verts = np.array([[x, y, z] for x in (-d, d) for y in (-d, d) for z in (0.0, a.depth)]) @ R.T + p
+                verts = (
+                    np.array([[x, y, z] for x in (-d, d) for y in (-d, d) for z in (0.0, a.depth)]) @ R.T + p
+                )
                 convex.append(ConvexPiece(tuple(tuple(v) for v in verts.tolist())))
             else:
-                cylinders.append(Cylinder(tuple((p + n * a.depth / 2).tolist()), tuple(n.tolist()), a.diameter / 2,
-                                          a.depth / 2))
+                cylinders.append(
+                    Cylinder(
+                        tuple((p + n * a.depth / 2).tolist()), tuple(n.tolist()), a.diameter / 2, a.depth / 2
+                    )
+                )
         zones.append((corners.min(axis=0), corners.max(axis=0)))
     for cell in _grid_cells(mesh, zones):
         for hull in _cell_hulls(cell, threshold, cache or _default_cache()):
@@ -113,7 +137,9 @@ def _grid_cells(mesh: Any, zones: list[tuple[np.ndarray, np.ndarray]]) -> list[A
     import manifold3d as mf
     import trimesh
 
-    solid = mf.Manifold(mf.Mesh(np.asarray(mesh.vertices, dtype=np.float32), np.asarray(mesh.faces, dtype=np.uint32)))
+    solid = mf.Manifold(
+        mf.Mesh(np.asarray(mesh.vertices, dtype=np.float32), np.asarray(mesh.faces, dtype=np.uint32))
+    )
     cells = [solid]
     for axis in range(3):
         normal = np.eye(3)[axis].tolist()
@@ -142,10 +168,15 @@ def _cell_hulls(cell: Any, threshold: float, cache: Path) -> list[np.ndarray]:
     return _coacd(cell, threshold, cache)
 
 
-def build_custom_task(graph: AssemblyGraph | str | os.PathLike[str] | Mapping[str, Any],
-                      meshes: Mapping[str, str | os.PathLike[str] | Any], out: str | os.PathLike[str],
-                      title: str | None = None, material: str = "wood", threshold: float = 0.05,
-                      cache: Path | None = None) -> Task:
+def build_custom_task(
+    graph: AssemblyGraph | str | os.PathLike[str] | Mapping[str, Any],
+    meshes: Mapping[str, str | os.PathLike[str] | Any],
+    out: str | os.PathLike[str],
+    title: str | None = None,
+    material: str = "wood",
+    threshold: float = 0.05,
+    cache: Path | None = None,
+) -> Task:
     """Turn user meshes and a graph into a task folder at ``out`` and load it.
 
     Args:
@@ -180,11 +211,31 @@ def build_custom_task(graph: AssemblyGraph | str | os.PathLike[str] | Mapping[st
     for pid in g.part_by_id:
         boxes, convex, cylinders = decompose_part(g, pid, loaded[pid], threshold, cache)
         pose = poses[pid]
-        outputs.append(PartOutput(pid, g.part_by_id[pid].name, loaded[pid], boxes, convex, cylinders,
-                                  (pose.R, pose.t - np.array([0.0, 0.0, floor])), material))
+        outputs.append(
+            PartOutput(
+                pid,
+                g.part_by_id[pid].name,
+                loaded[pid],
+                boxes,
+                convex,
+                cylinders,
+                (pose.R, pose.t - np.array([0.0, 0.0, floor])),
+                material,
+            )
+        )
     folder = Path(out)
-    readme = (f"# {title or g.name}\n\nA bring-your-own task built by `connector_envs.custom.build_custom_task` "
-              f"(CoACD threshold {threshold}; analytic pieces at declared features).\n")
-    write_task_folder(folder, g.name, title or g.name, g, outputs, {"coacd_threshold": threshold}, readme,
-                      folder / "graph.json")
+    readme = (
+        f"# {title or g.name}\n\nA bring-your-own task built by `connector_envs.custom.build_custom_task` "
+        f"(CoACD threshold {threshold}; analytic pieces at declared features).\n"
+    )
+    write_task_folder(
+        folder,
+        g.name,
+        title or g.name,
+        g,
+        outputs,
+        {"coacd_threshold": threshold},
+        readme,
+        folder / "graph.json",
+    )
     return load_task(folder)

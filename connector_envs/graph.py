@@ -384,8 +384,16 @@ def load_graph(source: str | os.PathLike[str] | Mapping[str, Any]) -> AssemblyGr
     return graph.validate()
 
 
-_TOP_KEYS = ("schema_version", "name", "connectors", "parts", "assemblies", "composition", "equivalence",
-             "connections")
+_TOP_KEYS = (
+    "schema_version",
+    "name",
+    "connectors",
+    "parts",
+    "assemblies",
+    "composition",
+    "equivalence",
+    "connections",
+)
 
 
 def _keys(obj: Any, path: str, required: Sequence[str], optional: Sequence[str] = ()) -> Mapping[str, Any]:
@@ -457,7 +465,9 @@ def _parse_graph(data: Any) -> AssemblyGraph:
     top = _keys(data, "$", required=_TOP_KEYS[:4], optional=_TOP_KEYS[4:])
     version = top["schema_version"]
     if version != SCHEMA_VERSION or isinstance(version, bool):
-        raise GraphError("schema_version", f"unsupported version {version!r}; this library reads {SCHEMA_VERSION}")
+        raise GraphError(
+            "schema_version", f"unsupported version {version!r}; this library reads {SCHEMA_VERSION}"
+        )
 
     connectors = []
     for i, c in enumerate(_list(top["connectors"], "connectors")):
@@ -505,10 +515,16 @@ def _parse_graph(data: Any) -> AssemblyGraph:
     assemblies = []
     for i, a in enumerate(_list(top["assemblies"], "assemblies")):
         a = _keys(a, f"assemblies[{i}]", ("id", "name"))
-        assemblies.append(Assembly(id=_str(a["id"], f"assemblies[{i}].id"), name=_str(a["name"], f"assemblies[{i}].name")))
+        assemblies.append(
+            Assembly(id=_str(a["id"], f"assemblies[{i}].id"), name=_str(a["name"], f"assemblies[{i}].name"))
+        )
 
-    composition = tuple(_pair(e, f"composition[{i}]") for i, e in enumerate(_list(top.get("composition", []), "composition")))
-    equivalence = tuple(_pair(e, f"equivalence[{i}]") for i, e in enumerate(_list(top.get("equivalence", []), "equivalence")))
+    composition = tuple(
+        _pair(e, f"composition[{i}]") for i, e in enumerate(_list(top.get("composition", []), "composition"))
+    )
+    equivalence = tuple(
+        _pair(e, f"equivalence[{i}]") for i, e in enumerate(_list(top.get("equivalence", []), "equivalence"))
+    )
 
     connections = []
     for i, e in enumerate(_list(top.get("connections", []), "connections")):
@@ -521,7 +537,9 @@ def _parse_graph(data: Any) -> AssemblyGraph:
             refs = []
             for side in ("attachment_1", "attachment_2"):
                 r = _keys(inst[side], f"{q}.{side}", ("part", "point"))
-                refs.append(AttachmentRef(_str(r["part"], f"{q}.{side}.part"), _str(r["point"], f"{q}.{side}.point")))
+                refs.append(
+                    AttachmentRef(_str(r["part"], f"{q}.{side}.part"), _str(r["point"], f"{q}.{side}.point"))
+                )
             connector = inst.get("connector")
             instances.append(
                 ConnectionInstance(
@@ -625,13 +643,19 @@ def _check_tree(g: AssemblyGraph) -> None:
     for i, (parent, child) in enumerate(g.composition):
         for k, n in ((0, parent), (1, child)):
             if n not in nodes:
-                raise GraphError(f"composition[{i}][{k}]", f"unknown node {n!r}; valid nodes: {', '.join(sorted(nodes))}")
+                raise GraphError(
+                    f"composition[{i}][{k}]", f"unknown node {n!r}; valid nodes: {', '.join(sorted(nodes))}"
+                )
         if parent in parts:
-            raise GraphError(f"composition[{i}][0]", f"part {parent!r} cannot have children (only sub-assemblies can)")
+            raise GraphError(
+                f"composition[{i}][0]", f"part {parent!r} cannot have children (only sub-assemblies can)"
+            )
         if parent == child:
             raise GraphError(f"composition[{i}]", f"node {parent!r} cannot be its own child")
         if child in parent_of:
-            raise GraphError(f"composition[{i}][1]", f"{child!r} has two parents: {parent_of[child]!r} and {parent!r}")
+            raise GraphError(
+                f"composition[{i}][1]", f"{child!r} has two parents: {parent_of[child]!r} and {parent!r}"
+            )
         parent_of[child] = parent
         child_count[parent] = child_count.get(parent, 0) + 1
     roots = sorted(n for n in nodes if n not in parent_of)
@@ -671,7 +695,10 @@ def _check_equivalence(g: AssemblyGraph) -> None:
     for i, (a, b) in enumerate(g.equivalence):
         for k, n in ((0, a), (1, b)):
             if n not in g.part_by_id:
-                raise GraphError(f"equivalence[{i}][{k}]", f"{n!r} is not a part; valid parts: {', '.join(sorted(g.part_by_id))}")
+                raise GraphError(
+                    f"equivalence[{i}][{k}]",
+                    f"{n!r} is not a part; valid parts: {', '.join(sorted(g.part_by_id))}",
+                )
         if a == b:
             raise GraphError(f"equivalence[{i}]", f"part {a!r} is trivially equivalent to itself")
         if not _same_layout(g.part_by_id[a], g.part_by_id[b]):
@@ -687,15 +714,23 @@ def _check_connections(g: AssemblyGraph) -> None:
         p = f"connections[{i}]"
         for k, n in enumerate(e.nodes):
             if n not in nodes:
-                raise GraphError(f"{p}.nodes[{k}]", f"unknown node {n!r}; valid nodes: {', '.join(sorted(nodes))}")
+                raise GraphError(
+                    f"{p}.nodes[{k}]", f"unknown node {n!r}; valid nodes: {', '.join(sorted(nodes))}"
+                )
         a, b = e.nodes
         if a == b:
             raise GraphError(f"{p}.nodes", f"a connection needs two different nodes, got {a!r} twice")
         if parent.get(a) is None or parent.get(a) != parent.get(b):
-            raise GraphError(f"{p}.nodes", f"{a!r} and {b!r} are not siblings (parents {parent.get(a)!r}, {parent.get(b)!r})")
+            raise GraphError(
+                f"{p}.nodes",
+                f"{a!r} and {b!r} are not siblings (parents {parent.get(a)!r}, {parent.get(b)!r})",
+            )
         key = frozenset(e.nodes)
         if key in seen_pairs:
-            raise GraphError(f"{p}.nodes", f"{a!r} and {b!r} are already connected by connections[{seen_pairs[key]}]; merge the instances")
+            raise GraphError(
+                f"{p}.nodes",
+                f"{a!r} and {b!r} are already connected by connections[{seen_pairs[key]}]; merge the instances",
+            )
         seen_pairs[key] = i
         if not e.instances:
             raise GraphError(f"{p}.instances", "a connection edge needs at least one instance")
@@ -716,7 +751,10 @@ def _check_connections(g: AssemblyGraph) -> None:
                     changed = True
         if len(group) != len(kids):
             missing = [k for k in kids if k not in group]
-            raise GraphError("connections", f"children of {asm.id!r} are not all connected: {missing} are not joined to {kids[0]!r}")
+            raise GraphError(
+                "connections",
+                f"children of {asm.id!r} are not all connected: {missing} are not joined to {kids[0]!r}",
+            )
 
 
 def _check_instance(
@@ -733,24 +771,43 @@ def _check_instance(
             raise GraphError(f"{q}.connector", "a mortise_tenon joint has no connector; use null")
     else:
         if inst.connector is None:
-            raise GraphError(f"{q}.connector", f"a {inst.type} connection needs a connector; valid: {_connectors_of(g, inst.type)}")
+            raise GraphError(
+                f"{q}.connector",
+                f"a {inst.type} connection needs a connector; valid: {_connectors_of(g, inst.type)}",
+            )
         spec = g.connector_by_id.get(inst.connector)
         if spec is None:
-            raise GraphError(f"{q}.connector", f"unknown connector {inst.connector!r}; valid: {_connectors_of(g, inst.type)}")
+            raise GraphError(
+                f"{q}.connector",
+                f"unknown connector {inst.connector!r}; valid: {_connectors_of(g, inst.type)}",
+            )
         if spec.type != inst.type:
-            raise GraphError(f"{q}.connector", f"connector {inst.connector!r} is a {spec.type}, not a {inst.type}; valid: {_connectors_of(g, inst.type)}")
+            raise GraphError(
+                f"{q}.connector",
+                f"connector {inst.connector!r} is a {spec.type}, not a {inst.type}; valid: {_connectors_of(g, inst.type)}",
+            )
     kinds = []
-    for side, ref, end in (("attachment_1", inst.attachment_1, ends[0]), ("attachment_2", inst.attachment_2, ends[1])):
+    for side, ref, end in (
+        ("attachment_1", inst.attachment_1, ends[0]),
+        ("attachment_2", inst.attachment_2, ends[1]),
+    ):
         path = f"{q}.{side}"
         part = g.part_by_id.get(ref.part)
         if part is None:
-            raise GraphError(f"{path}.part", f"unknown part {ref.part!r}; valid parts: {', '.join(sorted(g.part_by_id))}")
+            raise GraphError(
+                f"{path}.part", f"unknown part {ref.part!r}; valid parts: {', '.join(sorted(g.part_by_id))}"
+            )
         under = g.leaves(end)
         if ref.part not in under:
-            raise GraphError(f"{path}.part", f"part {ref.part!r} is not under {end!r}; valid parts: {', '.join(under)}")
+            raise GraphError(
+                f"{path}.part", f"part {ref.part!r} is not under {end!r}; valid parts: {', '.join(under)}"
+            )
         att = part.attachment_by_id.get(ref.point)
         if att is None:
-            raise GraphError(f"{path}.point", f"part {ref.part!r} has no attachment {ref.point!r}; valid: {', '.join(part.attachment_by_id)}")
+            raise GraphError(
+                f"{path}.point",
+                f"part {ref.part!r} has no attachment {ref.point!r}; valid: {', '.join(part.attachment_by_id)}",
+            )
         key = (ref.part, ref.point)
         if key in used:
             raise GraphError(path, f"attachment {ref} is already used by {used[key]}")
@@ -760,7 +817,9 @@ def _check_instance(
         # a one-kind pair such as {hole} means hole + hole
         pairs = sorted(sorted(pair) * (3 - len(pair)) for pair in KIND_PAIRS[inst.type])
         valid = "; ".join(" + ".join(pair) for pair in pairs)
-        raise GraphError(q, f"a {inst.type} cannot join a {kinds[0]} and a {kinds[1]}; valid kind pairs: {valid}")
+        raise GraphError(
+            q, f"a {inst.type} cannot join a {kinds[0]} and a {kinds[1]}; valid kind pairs: {valid}"
+        )
 
 
 def _connectors_of(g: AssemblyGraph, ctype: str) -> str:
@@ -803,7 +862,9 @@ def _plan_operations(g: AssemblyGraph) -> list[Operation]:
             if g1 is g2:  # unreachable by construction: a join gathers every edge between its groups
                 continue
             fixed, held = (g2, g1) if len(g2.bodies) > len(g1.bodies) else (g1, g2)
-            batch = [(ej, e) for ej, e in enumerate(edges) if ej not in done and _joins(groups, e, fixed, held)]
+            batch = [
+                (ej, e) for ej, e in enumerate(edges) if ej not in done and _joins(groups, e, fixed, held)
+            ]
             done.update(ej for ej, _ in batch)
             _join(g, node, fixed, held, [e for _, e in batch], ops)
             for m in held.members:
@@ -820,14 +881,23 @@ def _joins(groups: dict[str, _Group], edge: ConnectionEdge, fixed: _Group, held:
     return (a is fixed and b is held) or (a is held and b is fixed)
 
 
-def _sides(g: AssemblyGraph, inst: ConnectionInstance, edge: ConnectionEdge, fixed: _Group) -> tuple[AttachmentRef, AttachmentRef]:
+def _sides(
+    g: AssemblyGraph, inst: ConnectionInstance, edge: ConnectionEdge, fixed: _Group
+) -> tuple[AttachmentRef, AttachmentRef]:
     """``(fixed-side ref, held-side ref)`` of an instance."""
     if edge.nodes[0] in fixed.members:
         return inst.attachment_1, inst.attachment_2
     return inst.attachment_2, inst.attachment_1
 
 
-def _join(g: AssemblyGraph, node: str, fixed: _Group, held: _Group, edges: list[ConnectionEdge], ops: list[Operation]) -> None:
+def _join(
+    g: AssemblyGraph,
+    node: str,
+    fixed: _Group,
+    held: _Group,
+    edges: list[ConnectionEdge],
+    ops: list[Operation],
+) -> None:
     items = [(e, i) for e in edges for i in e.instances]
     dowels = [(e, i) for e, i in items if i.type == "dowel"]
     tenons = [(e, i) for e, i in items if i.type == "mortise_tenon"]
@@ -843,8 +913,14 @@ def _join(g: AssemblyGraph, node: str, fixed: _Group, held: _Group, edges: list[
     for e, inst in dowels:
         fixed_ref, _ = _sides(g, inst, e, fixed)
         idx = add(
-            type="dowel", stage="connector_insertion", node=node, held=(inst.id,), fixed=tuple(fixed.bodies),
-            connector=inst.connector, instances=(inst.id,), pairs=((fixed_ref, AttachmentRef(inst.id, "lower")),),
+            type="dowel",
+            stage="connector_insertion",
+            node=node,
+            held=(inst.id,),
+            fixed=tuple(fixed.bodies),
+            connector=inst.connector,
+            instances=(inst.id,),
+            pairs=((fixed_ref, AttachmentRef(inst.id, "lower")),),
             deps=fixed.frontier,
         )
         dowel_ops.append(idx)
@@ -858,18 +934,29 @@ def _join(g: AssemblyGraph, node: str, fixed: _Group, held: _Group, edges: list[
             _, held_ref = _sides(g, inst, e, fixed)
             pairs.append((AttachmentRef(inst.id, "upper"), held_ref))
         insertion = add(
-            type="dowel" if dowels else "mortise_tenon", stage="insertion", node=node, held=tuple(held.bodies),
-            fixed=tuple(fixed.bodies), connector=dowels[0][1].connector if dowels else None,
-            instances=tuple(i.id for _, i in tenons + dowels), pairs=tuple(pairs),
+            type="dowel" if dowels else "mortise_tenon",
+            stage="insertion",
+            node=node,
+            held=tuple(held.bodies),
+            fixed=tuple(fixed.bodies),
+            connector=dowels[0][1].connector if dowels else None,
+            instances=tuple(i.id for _, i in tenons + dowels),
+            pairs=tuple(pairs),
             deps=held.frontier | (set(dowel_ops) if dowel_ops else fixed.frontier),
         )
     union = fixed.bodies + held.bodies
     screw_ops: list[int] = []
-    for e, inst in screws:
+    for _, inst in screws:
         thread_ref = inst.attachment_1
         idx = add(
-            type="screw", stage="fastening", node=node, held=(inst.id,), fixed=tuple(union),
-            connector=inst.connector, instances=(inst.id,), pairs=((thread_ref, AttachmentRef(inst.id, "shank")),),
+            type="screw",
+            stage="fastening",
+            node=node,
+            held=(inst.id,),
+            fixed=tuple(union),
+            connector=inst.connector,
+            instances=(inst.id,),
+            pairs=((thread_ref, AttachmentRef(inst.id, "shank")),),
             deps={insertion} if insertion is not None else fixed.frontier | held.frontier,
         )
         screw_ops.append(idx)

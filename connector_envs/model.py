@@ -22,9 +22,15 @@ SOLREF = (0.002, 1.0)
 SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 MATERIAL_RGBA = {"wood": (0.82, 0.67, 0.47, 1.0), "abs": (0.95, 0.78, 0.1, 1.0)}
 CONNECTOR_RGBA = {"dowel": (0.93, 0.84, 0.65, 1.0), "screw": (0.6, 0.6, 0.65, 1.0)}
-SITE_RGBA = {"hole": (0.1, 0.4, 1.0, 1), "screw_hole": (0.9, 0.1, 0.1, 1), "mortise": (0.1, 0.7, 0.2, 1),
-             "tenon": (0.1, 0.7, 0.2, 1), "peg": (0.6, 0.2, 0.8, 1), "stud": (1.0, 0.5, 0.0, 1),
-             "socket": (1.0, 0.5, 0.0, 1)}
+SITE_RGBA = {
+    "hole": (0.1, 0.4, 1.0, 1),
+    "screw_hole": (0.9, 0.1, 0.1, 1),
+    "mortise": (0.1, 0.7, 0.2, 1),
+    "tenon": (0.1, 0.7, 0.2, 1),
+    "peg": (0.6, 0.2, 0.8, 1),
+    "stud": (1.0, 0.5, 0.0, 1),
+    "socket": (1.0, 0.5, 0.0, 1),
+}
 
 
 def quat(R: np.ndarray) -> list[float]:
@@ -58,8 +64,14 @@ def new_spec(name: str, timestep: float = 0.002) -> mujoco.MjSpec:
     return spec
 
 
-def add_part(spec: mujoco.MjSpec, parent: mujoco.MjsBody, graph: AssemblyGraph, part: PartAsset,
-             pose: Pose | None = None, free: bool = True) -> mujoco.MjsBody:
+def add_part(
+    spec: mujoco.MjSpec,
+    parent: mujoco.MjsBody,
+    graph: AssemblyGraph,
+    part: PartAsset,
+    pose: Pose | None = None,
+    free: bool = True,
+) -> mujoco.MjsBody:
     """Add one part as a body named after it: visual mesh, collision pieces, inertia, attachment sites."""
     pose = part.pose if pose is None else pose
     body = parent.add_body(name=part.id, pos=pose.t.tolist(), quat=quat(pose.R))
@@ -71,27 +83,60 @@ def add_part(spec: mujoco.MjSpec, parent: mujoco.MjsBody, graph: AssemblyGraph, 
     body.fullinertia = part.inertial.inertia.tolist()
     visual, collision = spec.find_default("visual"), spec.find_default("collision")
     spec.add_mesh(name=f"{part.id}/visual", file=str(part.visual))
-    body.add_geom(default=visual, name=f"{part.id}/visual", type=mujoco.mjtGeom.mjGEOM_MESH,
-                  meshname=f"{part.id}/visual", rgba=MATERIAL_RGBA.get(part.material, (0.8, 0.8, 0.8, 1)))
+    body.add_geom(
+        default=visual,
+        name=f"{part.id}/visual",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname=f"{part.id}/visual",
+        rgba=MATERIAL_RGBA.get(part.material, (0.8, 0.8, 0.8, 1)),
+    )
     pieces = part.collision
     for i, row in enumerate(pieces.boxes):
-        body.add_geom(default=collision, name=f"{part.id}/box{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                      pos=row[:3].tolist(), size=row[3:].tolist())
+        body.add_geom(
+            default=collision,
+            name=f"{part.id}/box{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=row[:3].tolist(),
+            size=row[3:].tolist(),
+        )
     for i, row in enumerate(pieces.cylinders):
-        body.add_geom(default=collision, name=f"{part.id}/cyl{i}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                      pos=row[:3].tolist(), quat=quat(_frame_z(row[3:6])), size=[row[6], row[7], 0])
+        body.add_geom(
+            default=collision,
+            name=f"{part.id}/cyl{i}",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            pos=row[:3].tolist(),
+            quat=quat(_frame_z(row[3:6])),
+            size=[row[6], row[7], 0],
+        )
     for i, verts in enumerate(pieces.convex):
         spec.add_mesh(name=f"{part.id}/convex{i}", uservert=verts.ravel().tolist())
-        body.add_geom(default=collision, name=f"{part.id}/convex{i}", type=mujoco.mjtGeom.mjGEOM_MESH,
-                      meshname=f"{part.id}/convex{i}")
+        body.add_geom(
+            default=collision,
+            name=f"{part.id}/convex{i}",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=f"{part.id}/convex{i}",
+        )
     for a in graph.part_by_id[part.id].attachments:
-        body.add_site(name=f"{part.id}/{a.id}", pos=list(a.position), quat=quat(_frame_z(a.normal)),
-                      size=[0.0025, 0, 0], rgba=SITE_RGBA[a.kind], group=4)
+        body.add_site(
+            name=f"{part.id}/{a.id}",
+            pos=list(a.position),
+            quat=quat(_frame_z(a.normal)),
+            size=[0.0025, 0, 0],
+            rgba=SITE_RGBA[a.kind],
+            group=4,
+        )
     return body
 
 
-def add_connector(spec: mujoco.MjSpec, parent: mujoco.MjsBody, task: Task, instance: str, pose: Pose,
-                  free: bool = True, scale: float = 1.0) -> mujoco.MjsBody:
+def add_connector(
+    spec: mujoco.MjSpec,
+    parent: mujoco.MjsBody,
+    task: Task,
+    instance: str,
+    pose: Pose,
+    free: bool = True,
+    scale: float = 1.0,
+) -> mujoco.MjsBody:
     """Add the connector of a connection instance as a body named after the instance.
 
     The body frame follows the graph's convention (dowel: its middle; screw: on its axis at the joint
@@ -112,18 +157,40 @@ def add_connector(spec: mujoco.MjSpec, parent: mujoco.MjsBody, task: Task, insta
     r = scale * cspec.diameter / 2
     if cspec.type == "dowel":
         offset = 0.0
-        body.add_geom(default=collision, name=f"{instance}/shank", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                      size=[r, cspec.length / 2, 0])
+        body.add_geom(
+            default=collision,
+            name=f"{instance}/shank",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[r, cspec.length / 2, 0],
+        )
     else:
         # the head sits on the clamped part's outer face: the through hole's length above the interface
-        offset = float(graph.part_by_id[inst.attachment_2.part].attachment_by_id[inst.attachment_2.point].depth or 0.0)
+        offset = float(
+            graph.part_by_id[inst.attachment_2.part].attachment_by_id[inst.attachment_2.point].depth or 0.0
+        )
         assert asset.head_diameter is not None and asset.head_height is not None
-        body.add_geom(default=collision, name=f"{instance}/shank", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                      pos=[0, 0, offset - cspec.length / 2], size=[r, cspec.length / 2, 0])
-        body.add_geom(default=collision, name=f"{instance}/head", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                      pos=[0, 0, offset + asset.head_height / 2], size=[asset.head_diameter / 2, asset.head_height / 2, 0])
-    body.add_geom(default=visual, name=f"{instance}/visual", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh,
-                  pos=[0, 0, offset], rgba=CONNECTOR_RGBA[cspec.type])
+        body.add_geom(
+            default=collision,
+            name=f"{instance}/shank",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            pos=[0, 0, offset - cspec.length / 2],
+            size=[r, cspec.length / 2, 0],
+        )
+        body.add_geom(
+            default=collision,
+            name=f"{instance}/head",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            pos=[0, 0, offset + asset.head_height / 2],
+            size=[asset.head_diameter / 2, asset.head_height / 2, 0],
+        )
+    body.add_geom(
+        default=visual,
+        name=f"{instance}/visual",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname=mesh,
+        pos=[0, 0, offset],
+        rgba=CONNECTOR_RGBA[cspec.type],
+    )
     body.explicitinertial = True
     body.mass = asset.mass
     radius, length = cspec.diameter / 2, cspec.length
@@ -131,8 +198,14 @@ def add_connector(spec: mujoco.MjSpec, parent: mujoco.MjsBody, task: Task, insta
     ixx = asset.mass * (3 * radius**2 + length**2) / 12
     body.inertia = [ixx, ixx, asset.mass * radius**2 / 2]
     for name, (pos, normal) in cspec.points().items():
-        body.add_site(name=f"{instance}/{name}", pos=list(pos), quat=quat(_frame_z(normal)), size=[0.0015, 0, 0],
-                      rgba=(1, 1, 1, 1), group=4)
+        body.add_site(
+            name=f"{instance}/{name}",
+            pos=list(pos),
+            quat=quat(_frame_z(normal)),
+            size=[0.0015, 0, 0],
+            rgba=(1, 1, 1, 1),
+            group=4,
+        )
     return body
 
 
@@ -157,18 +230,37 @@ def aligned_poses(task: Task) -> dict[str, Pose]:
     return {p: base.compose(q) for p, q in align_graph(graph).items()}
 
 
-def assembled_scene(task: Task, part_poses: Mapping[str, Pose] | None = None,
-                    connectors: Mapping[str, Pose] | None = None, floor: bool = True, free: bool = True,
-                    connector_scale: float = 1.0) -> mujoco.MjSpec:
+def assembled_scene(
+    task: Task,
+    part_poses: Mapping[str, Pose] | None = None,
+    connectors: Mapping[str, Pose] | None = None,
+    floor: bool = True,
+    free: bool = True,
+    connector_scale: float = 1.0,
+) -> mujoco.MjSpec:
     """A scene with parts (and, if given, connectors) at the given poses: every part as designed by default,
     else exactly the parts ``part_poses`` names."""
     spec = new_spec(task.name)
     if floor:
-        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2, 2, 0.1],
-                                rgba=(0.9, 0.9, 0.92, 1), group=0, contype=0, conaffinity=0)
-    spec.worldbody.add_light(name="key", pos=[0.5, -0.8, 1.5], dir=[-0.3, 0.5, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-    spec.worldbody.add_light(name="fill", pos=[-0.8, 0.5, 1.0], dir=[0.5, -0.3, -0.6], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-                             diffuse=[0.3, 0.3, 0.3])
+        spec.worldbody.add_geom(
+            name="floor",
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            size=[2, 2, 0.1],
+            rgba=(0.9, 0.9, 0.92, 1),
+            group=0,
+            contype=0,
+            conaffinity=0,
+        )
+    spec.worldbody.add_light(
+        name="key", pos=[0.5, -0.8, 1.5], dir=[-0.3, 0.5, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    )
+    spec.worldbody.add_light(
+        name="fill",
+        pos=[-0.8, 0.5, 1.0],
+        dir=[0.5, -0.3, -0.6],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.3, 0.3, 0.3],
+    )
     poses = dict(part_poses or {pid: p.pose for pid, p in task.parts.items()})
     for pid in task.graph.part_by_id:
         if pid in poses:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -146,7 +147,9 @@ class PartGeometry:
                     return i
             elif all(b.lo[k] - 1e-9 <= p[k] <= b.hi[k] + 1e-9 for k in others):
                 return i
-        raise PartGeometryError(f"feature {f.id!r} at {f.position} is not on a box face with normal {f.normal}")
+        raise PartGeometryError(
+            f"feature {f.id!r} at {f.position} is not on a box face with normal {f.normal}"
+        )
 
     def extent(self, position: Vec3, normal: Vec3) -> float:
         """Thickness of the body behind a face point, along ``-normal`` (for through holes)."""
@@ -169,7 +172,9 @@ class PartGeometry:
             assert f.diameter is not None and f.depth is not None
             if f.kind in HOLE_KINDS:
                 if f.depth > b.size[axis] + 1e-9:
-                    raise PartGeometryError(f"hole {f.id!r} is {f.depth} deep but the body is {b.size[axis]} thick")
+                    raise PartGeometryError(
+                        f"hole {f.id!r} is {f.depth} deep but the body is {b.size[axis]} thick"
+                    )
                 if isinstance(b, RoundBody):
                     zones_by_box.setdefault(host, []).append(_round_zone(f, b, axis, sign))
                     sectors += _annular_prisms(f, b, *zones_by_box[host][-1], axis)
@@ -211,7 +216,7 @@ class PartGeometry:
         body = mf.Manifold.batch_boolean(solids, mf.OpType.Add)
         cuts, adds = [], []
         for f in self.sorted_features():
-            axis, sign = _axis_of(f.normal)
+            axis, _ = _axis_of(f.normal)
             assert f.diameter is not None and f.depth is not None
             eps = 1e-4  # cut slightly beyond the face so that no sliver remains
             if f.kind in HOLE_KINDS:
@@ -226,7 +231,9 @@ class PartGeometry:
         if adds:
             body = body + mf.Manifold.batch_boolean(adds, mf.OpType.Add)
         mesh = body.to_mesh()
-        return trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts), process=True)
+        return trimesh.Trimesh(
+            np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts), process=True
+        )
 
 
 def _solid(f: Attachment, axis: int, length: float, center: NDArray[np.float64]):  # -> manifold3d.Manifold
@@ -282,7 +289,9 @@ def _zone(f: Attachment, b: Box, axis: int, sign: int) -> tuple[NDArray[np.float
     return lo, hi
 
 
-def _round_zone(f: Attachment, b: RoundBody, axis: int, sign: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _round_zone(
+    f: Attachment, b: RoundBody, axis: int, sign: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Axial extent of a hole in a round body (the hole must be on the body's axis)."""
     assert f.diameter is not None and f.depth is not None
     p = np.asarray(f.position, dtype=float)
@@ -299,8 +308,9 @@ def _round_zone(f: Attachment, b: RoundBody, axis: int, sign: int) -> tuple[NDAr
     return lo, hi
 
 
-def _annular_prisms(f: Attachment, b: RoundBody, lo: NDArray[np.float64], hi: NDArray[np.float64],
-                    axis: int) -> list[ConvexPiece]:
+def _annular_prisms(
+    f: Attachment, b: RoundBody, lo: NDArray[np.float64], hi: NDArray[np.float64], axis: int
+) -> list[ConvexPiece]:
     """Convex prisms between the hole polygon (circumscribing the hole) and the body polygon (inscribed in
     the body circle)."""
     assert f.diameter is not None
@@ -322,7 +332,9 @@ def _annular_prisms(f: Attachment, b: RoundBody, lo: NDArray[np.float64], hi: ND
     return pieces
 
 
-def _round_remainder(b: RoundBody, zones: list[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> list[Cylinder]:
+def _round_remainder(
+    b: RoundBody, zones: list[tuple[NDArray[np.float64], NDArray[np.float64]]]
+) -> list[Cylinder]:
     """The solid part of a round body outside its holes' axial extents, as one cylinder (or none)."""
     lo, hi = float(b.lo[b.axis]), float(b.hi[b.axis])
     for zlo, zhi in zones:
@@ -344,11 +356,14 @@ def _check_disjoint(zones: list[tuple[NDArray[np.float64], NDArray[np.float64]]]
         for j in range(i + 1, len(zones)):
             (a0, a1), (b0, b1) = zones[i], zones[j]
             if np.all(a0 < b1 - 1e-9) and np.all(b0 < a1 - 1e-9):
-                raise PartGeometryError(f"two holes in body box {box} are too close: their wall zones overlap")
+                raise PartGeometryError(
+                    f"two holes in body box {box} are too close: their wall zones overlap"
+                )
 
 
-def _sector_prisms(f: Attachment, lo: NDArray[np.float64], hi: NDArray[np.float64], axis: int,
-                   sign: int) -> list[ConvexPiece]:
+def _sector_prisms(
+    f: Attachment, lo: NDArray[np.float64], hi: NDArray[np.float64], axis: int, sign: int
+) -> list[ConvexPiece]:
     """``HOLE_SEGMENTS`` convex prisms filling the zone around a round hole, inner faces tangent to it."""
     assert f.diameter is not None
     u, v = [k for k in range(3) if k != axis]
@@ -373,7 +388,9 @@ def _sector_prisms(f: Attachment, lo: NDArray[np.float64], hi: NDArray[np.float6
     return pieces
 
 
-def _ray_exit(d: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.float64]:
+def _ray_exit(
+    d: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64]
+) -> NDArray[np.float64]:
     ts = [(hi[i] if d[i] > 0 else lo[i]) / d[i] for i in range(2) if abs(d[i]) > 1e-12]
     return d * min(ts)
 
@@ -408,12 +425,14 @@ def _solid_cells(b: Box, zones: list[tuple[NDArray[np.float64], NDArray[np.float
         while i1 + 1 < shape[0] and solid[i1 + 1, j, k] and not used[i1 + 1, j, k]:
             i1 += 1
         j1 = j
-        while j1 + 1 < shape[1] and np.all(solid[i:i1 + 1, j1 + 1, k] & ~used[i:i1 + 1, j1 + 1, k]):
+        while j1 + 1 < shape[1] and np.all(solid[i : i1 + 1, j1 + 1, k] & ~used[i : i1 + 1, j1 + 1, k]):
             j1 += 1
         k1 = k
-        while k1 + 1 < shape[2] and np.all(solid[i:i1 + 1, j:j1 + 1, k1 + 1] & ~used[i:i1 + 1, j:j1 + 1, k1 + 1]):
+        while k1 + 1 < shape[2] and np.all(
+            solid[i : i1 + 1, j : j1 + 1, k1 + 1] & ~used[i : i1 + 1, j : j1 + 1, k1 + 1]
+        ):
             k1 += 1
-        used[i:i1 + 1, j:j1 + 1, k:k1 + 1] = True
+        used[i : i1 + 1, j : j1 + 1, k : k1 + 1] = True
         lo = np.array([coords[0][i], coords[1][j], coords[2][k]])
         hi = np.array([coords[0][i1 + 1], coords[1][j1 + 1], coords[2][k1 + 1]])
         out.append(Box(tuple((lo + hi) / 2), tuple(hi - lo)))
@@ -428,7 +447,6 @@ def _dedupe(vals: set[float], tol: float = 1e-9) -> list[float]:
     return out
 
 
-
 def feature_frame(normal: Vec3) -> NDArray[np.float64]:
     """Rotation whose z axis is ``normal`` (shortest arc from +z): the frame features are built in."""
     from .alignment import shortest_arc
@@ -436,7 +454,9 @@ def feature_frame(normal: Vec3) -> NDArray[np.float64]:
     return shortest_arc([0.0, 0.0, 1.0], np.asarray(normal, dtype=float))
 
 
-def hole_wall(f: Attachment, half_width: float) -> tuple[list[ConvexPiece], NDArray[np.float64], NDArray[np.float64]]:
+def hole_wall(
+    f: Attachment, half_width: float
+) -> tuple[list[ConvexPiece], NDArray[np.float64], NDArray[np.float64]]:
     """Analytic wall of a round hole of any orientation, for meshes that are not made of boxes.
 
     Returns the ``HOLE_SEGMENTS`` sector prisms (part frame) filling a square prism of ``half_width``

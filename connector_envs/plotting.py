@@ -8,10 +8,10 @@ from collections import defaultdict
 import matplotlib
 
 matplotlib.use("Agg")  # headless; callers never need a display
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import FancyArrowPatch  # noqa: E402
+import matplotlib.pyplot as plt
+from matplotlib.patches import FancyArrowPatch
 
-from .graph import AssemblyGraph, Operation  # noqa: E402
+from .graph import AssemblyGraph, Operation
 
 TYPE_ABBREV = {"mortise_tenon": "MT", "dowel": "dowel", "screw": "screw"}
 STAGE_VERB = {"connector_insertion": "insert", "insertion": "insert", "fastening": "drive"}
@@ -66,35 +66,88 @@ def draw_graph(graph: AssemblyGraph, out: str | os.PathLike[str], title: str | N
     n_leaves = len(graph.leaves(graph.root))
     height = 1 - min(y for _, y in pos.values())
     fig, (ax, side) = plt.subplots(
-        1, 2, figsize=(max(7.0, 1.3 * n_leaves) + 4.5, 1.6 * height + 2.0),
+        1,
+        2,
+        figsize=(max(7.0, 1.3 * n_leaves) + 4.5, 1.6 * height + 2.0),
         gridspec_kw={"width_ratios": [max(7.0, 1.3 * n_leaves), 4.5]},
     )
     for parent, child in graph.composition:
         (x0, y0), (x1, y1) = pos[parent], pos[child]
-        ax.add_patch(FancyArrowPatch((x0, y0 - 0.12), (x1, y1 + 0.12), arrowstyle="-|>", mutation_scale=12,
-                                     color="black", lw=1.0, zorder=1))
+        ax.add_patch(
+            FancyArrowPatch(
+                (x0, y0 - 0.12),
+                (x1, y1 + 0.12),
+                arrowstyle="-|>",
+                mutation_scale=12,
+                color="black",
+                lw=1.0,
+                zorder=1,
+            )
+        )
     for a, b in graph.equivalence:
         (x0, y0), (x1, y1) = pos[a], pos[b]
-        ax.add_patch(FancyArrowPatch((x0, y0 - 0.15), (x1, y1 - 0.15), connectionstyle="arc3,rad=0.35",
-                                     arrowstyle="<->", mutation_scale=10, color="tab:orange", ls="--", lw=1.4, zorder=2))
+        ax.add_patch(
+            FancyArrowPatch(
+                (x0, y0 - 0.15),
+                (x1, y1 - 0.15),
+                connectionstyle="arc3,rad=0.35",
+                arrowstyle="<->",
+                mutation_scale=10,
+                color="tab:orange",
+                ls="--",
+                lw=1.4,
+                zorder=2,
+            )
+        )
     for n, edge in enumerate(graph.connections):
         (x0, y0), (x1, y1) = pos[edge.nodes[0]], pos[edge.nodes[1]]
-        ax.add_patch(FancyArrowPatch((x0, y0 + 0.12), (x1, y1 + 0.12), connectionstyle="arc3,rad=-0.3",
-                                     arrowstyle="-", color="tab:green", lw=2.0, zorder=2))
+        ax.add_patch(
+            FancyArrowPatch(
+                (x0, y0 + 0.12),
+                (x1, y1 + 0.12),
+                connectionstyle="arc3,rad=-0.3",
+                arrowstyle="-",
+                color="tab:green",
+                lw=2.0,
+                zorder=2,
+            )
+        )
         kinds = defaultdict(int)
         for inst in edge.instances:
             kinds[TYPE_ABBREV[inst.type]] += 1
         steps = edge_ops[n]
         label = " + ".join(f"{c}×{k}" if c > 1 else k for k, c in kinds.items())
-        label += "\n#" + (f"{steps[0]}–{steps[-1]}" if len(steps) > 2 and steps == list(range(steps[0], steps[-1] + 1))
-                          else ",".join(map(str, steps)))
-        ax.text((x0 + x1) / 2, max(y0, y1) + 0.22 + 0.15 * abs(x1 - x0) ** 0.5, label, ha="center", va="bottom",
-                fontsize=7.5, color="darkgreen", zorder=4)
+        label += "\n#" + (
+            f"{steps[0]}–{steps[-1]}"
+            if len(steps) > 2 and steps == list(range(steps[0], steps[-1] + 1))
+            else ",".join(map(str, steps))
+        )
+        ax.text(
+            (x0 + x1) / 2,
+            max(y0, y1) + 0.22 + 0.15 * abs(x1 - x0) ** 0.5,
+            label,
+            ha="center",
+            va="bottom",
+            fontsize=7.5,
+            color="darkgreen",
+            zorder=4,
+        )
     for node, (x, y) in pos.items():
         is_part = node in graph.part_by_id
-        ax.text(x, y, node, ha="center", va="center", fontsize=8.5, zorder=5,
-                bbox={"boxstyle": "round,pad=0.35", "fc": "#dbe9f6" if is_part else "#eeeeee",
-                      "ec": "#3b6ea5" if is_part else "#555555"})
+        ax.text(
+            x,
+            y,
+            node,
+            ha="center",
+            va="center",
+            fontsize=8.5,
+            zorder=5,
+            bbox={
+                "boxstyle": "round,pad=0.35",
+                "fc": "#dbe9f6" if is_part else "#eeeeee",
+                "ec": "#3b6ea5" if is_part else "#555555",
+            },
+        )
     xs = [x for x, _ in pos.values()]
     ax.set_xlim(min(xs) - 0.8, max(xs) + 0.8)
     ax.set_ylim(min(y for _, y in pos.values()) - 0.7, 0.9)
@@ -106,12 +159,24 @@ def draw_graph(graph: AssemblyGraph, out: str | os.PathLike[str], title: str | N
     counts = defaultdict(int)
     for op in ops:
         counts[op.type] += 1
-    ax.set_title(title or f"{graph.name}: {len(graph.parts)} parts, {len(ops)} steps "
-                 f"({', '.join(f'{TYPE_ABBREV[k]} {v}' for k, v in counts.items())})", fontsize=10)
+    ax.set_title(
+        title
+        or f"{graph.name}: {len(graph.parts)} parts, {len(ops)} steps "
+        f"({', '.join(f'{TYPE_ABBREV[k]} {v}' for k, v in counts.items())})",
+        fontsize=10,
+    )
     side.axis("off")
     lines = [describe(op) for op in ops]
-    side.text(0.0, 1.0, "Operations\n" + "\n".join(lines), va="top", ha="left", fontsize=7.5, family="monospace",
-              transform=side.transAxes)
+    side.text(
+        0.0,
+        1.0,
+        "Operations\n" + "\n".join(lines),
+        va="top",
+        ha="left",
+        fontsize=7.5,
+        family="monospace",
+        transform=side.transAxes,
+    )
     fig.tight_layout()
     fig.savefig(out, dpi=130)
     plt.close(fig)

@@ -9,18 +9,19 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+os.environ.setdefault("MUJOCO_GL", "egl")  # effective only if MuJoCo was not imported before
+
+import mujoco
 import numpy as np
 
 from .alignment import Pose
 from .model import assembled_poses, assembled_scene
 from .task import Task
 
-os.environ.setdefault("MUJOCO_GL", "egl")
 
-import mujoco  # noqa: E402
-
-
-def _camera(center: np.ndarray, extent: float, azimuth: float = 135.0, elevation: float = -25.0) -> mujoco.MjvCamera:
+def _camera(
+    center: np.ndarray, extent: float, azimuth: float = 135.0, elevation: float = -25.0
+) -> mujoco.MjvCamera:
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.lookat[:] = center
@@ -30,14 +31,27 @@ def _camera(center: np.ndarray, extent: float, azimuth: float = 135.0, elevation
     return cam
 
 
-def render_scene(spec: mujoco.MjSpec, width: int = 960, height: int = 720, show_sites: bool = False,
-                 azimuth: float = 135.0, elevation: float = -25.0) -> np.ndarray:
+def render_scene(
+    spec: mujoco.MjSpec,
+    width: int = 960,
+    height: int = 720,
+    show_sites: bool = False,
+    azimuth: float = 135.0,
+    elevation: float = -25.0,
+) -> np.ndarray:
     """Render a spec from a camera framing all its bodies; returns an (h, w, 3) uint8 image."""
     spec.visual.global_.offwidth = max(width, 640)
     spec.visual.global_.offheight = max(height, 480)
     spec.visual.quality.shadowsize = 0
-    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-                     rgb1=[0.85, 0.9, 0.97], rgb2=[0.55, 0.62, 0.72], width=64, height=64)
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.85, 0.9, 0.97],
+        rgb2=[0.55, 0.62, 0.72],
+        width=64,
+        height=64,
+    )
     model = spec.compile()
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
@@ -48,7 +62,9 @@ def render_scene(spec: mujoco.MjSpec, width: int = 960, height: int = 720, show_
     opt = mujoco.MjvOption()
     opt.sitegroup[4] = 1 if show_sites else 0
     with mujoco.Renderer(model, height, width) as renderer:
-        renderer.update_scene(data, camera=_camera((lo + hi) / 2, extent, azimuth, elevation), scene_option=opt)
+        renderer.update_scene(
+            data, camera=_camera((lo + hi) / 2, extent, azimuth, elevation), scene_option=opt
+        )
         return renderer.render().copy()
 
 

@@ -114,7 +114,9 @@ def load_task(name: str | os.PathLike[str]) -> Task:
     elif folder.is_dir() and (folder / "task.json").is_file():
         graph_path = folder / "graph.json"
     else:
-        raise UnknownTaskError(f"unknown task {str(name)!r}; valid tasks: {', '.join(TASKS)} (or a folder with task.json)")
+        raise UnknownTaskError(
+            f"unknown task {str(name)!r}; valid tasks: {', '.join(TASKS)} (or a folder with task.json)"
+        )
     return _load_folder(folder, load_graph(graph_path))
 
 
@@ -139,7 +141,9 @@ def _load_folder(folder: Path, graph: AssemblyGraph) -> Task:
     if missing:
         raise ValueError(f"{folder}/task.json lacks parts {missing} that the graph names")
     connectors = {
-        cid: ConnectorAsset(cid, folder / c["visual"], c["mass"], c.get("head_diameter"), c.get("head_height"))
+        cid: ConnectorAsset(
+            cid, folder / c["visual"], c["mass"], c.get("head_diameter"), c.get("head_height")
+        )
         for cid, c in meta.get("connectors", {}).items()
     }
     return Task(meta["name"], meta["title"], graph, folder, parts, connectors, meta.get("parameters", {}))

@@ -12,7 +12,6 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
 import trimesh
 
 SEAT = (0.32, 0.32, 0.025)
@@ -23,7 +22,9 @@ HOLES_Y = (-0.08, 0.08)
 LEG_X = 0.12
 
 
-def _drilled(box: tuple[float, float, float], holes: list[tuple[tuple[float, float, float], float]]) -> trimesh.Trimesh:
+def _drilled(
+    box: tuple[float, float, float], holes: list[tuple[tuple[float, float, float], float]]
+) -> trimesh.Trimesh:
     """A box (centred on its frame) with vertical round holes: (mouth position, +1 drilled from the top
     or -1 from the bottom)."""
     mesh = trimesh.creation.box(extents=box)
@@ -40,14 +41,25 @@ def make_inputs(folder: Path) -> tuple[Path, dict[str, Path]]:
     seat_z = -SEAT[2] / 2
     seat_holes = [((sx * LEG_X, y, seat_z), -1) for sx in (-1, 1) for y in HOLES_Y]
     leg_holes = [((0.0, y, LEG[2] / 2), 1) for y in HOLES_Y]
-    meshes = {"seat": _drilled(SEAT, seat_holes), "leg_a": _drilled(LEG, leg_holes), "leg_b": _drilled(LEG, leg_holes)}
+    meshes = {
+        "seat": _drilled(SEAT, seat_holes),
+        "leg_a": _drilled(LEG, leg_holes),
+        "leg_b": _drilled(LEG, leg_holes),
+    }
     paths = {}
     for pid, mesh in meshes.items():
         paths[pid] = folder / f"{pid}.stl"
         mesh.export(paths[pid])
 
     def hole(hid, pos, normal):
-        return {"id": hid, "kind": "hole", "position": list(pos), "normal": normal, "diameter": HOLE[0], "depth": HOLE[1]}
+        return {
+            "id": hid,
+            "kind": "hole",
+            "position": list(pos),
+            "normal": normal,
+            "diameter": HOLE[0],
+            "depth": HOLE[1],
+        }
 
     leg_attachments = [hole(f"top{k}", (0.0, y, LEG[2] / 2), [0.0, 0.0, 1.0]) for k, y in enumerate(HOLES_Y)]
     graph = {
@@ -55,9 +67,16 @@ def make_inputs(folder: Path) -> tuple[Path, dict[str, Path]]:
         "name": "byo_stool",
         "connectors": [{"id": "dowel_8x30", "type": "dowel", "diameter": DOWEL[0], "length": DOWEL[1]}],
         "parts": [
-            {"id": "seat", "name": "Seat", "geometry": "seat.stl", "attachments": [
-                hole(f"{side}{k}", (sx * LEG_X, y, seat_z), [0.0, 0.0, -1.0])
-                for side, sx in (("a", -1), ("b", 1)) for k, y in enumerate(HOLES_Y)]},
+            {
+                "id": "seat",
+                "name": "Seat",
+                "geometry": "seat.stl",
+                "attachments": [
+                    hole(f"{side}{k}", (sx * LEG_X, y, seat_z), [0.0, 0.0, -1.0])
+                    for side, sx in (("a", -1), ("b", 1))
+                    for k, y in enumerate(HOLES_Y)
+                ],
+            },
             {"id": "leg_a", "name": "Leg", "geometry": "leg_a.stl", "attachments": leg_attachments},
             {"id": "leg_b", "name": "Leg", "geometry": "leg_b.stl", "attachments": leg_attachments},
         ],
@@ -65,10 +84,19 @@ def make_inputs(folder: Path) -> tuple[Path, dict[str, Path]]:
         "composition": [["stool", "seat"], ["stool", "leg_a"], ["stool", "leg_b"]],
         "equivalence": [["leg_a", "leg_b"]],
         "connections": [
-            {"nodes": ["seat", leg], "instances": [
-                {"id": f"dw_{side}{k}", "type": "dowel", "connector": "dowel_8x30",
-                 "attachment_1": {"part": "seat", "point": f"{side}{k}"},
-                 "attachment_2": {"part": leg, "point": f"top{k}"}} for k in range(2)]}
+            {
+                "nodes": ["seat", leg],
+                "instances": [
+                    {
+                        "id": f"dw_{side}{k}",
+                        "type": "dowel",
+                        "connector": "dowel_8x30",
+                        "attachment_1": {"part": "seat", "point": f"{side}{k}"},
+                        "attachment_2": {"part": leg, "point": f"top{k}"},
+                    }
+                    for k in range(2)
+                ],
+            }
             for side, leg in (("a", "leg_a"), ("b", "leg_b"))
         ],
     }
@@ -94,22 +122,36 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     model = assembled_scene(task, parts, dowels).compile()
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
-    names = [(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, c.geom1),
-              mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, c.geom2), c.dist) for c in data.contact[: data.ncon]]
+    names = [
+        (
+            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, c.geom1),
+            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, c.geom2),
+            c.dist,
+        )
+        for c in data.contact[: data.ncon]
+    ]
     deepest = min((d for _, _, d in names), default=0.0)
     dowel_contacts = sum(1 for a, b, _ in names if "shank" in a or "shank" in b)
     pieces = {pid: len(p.collision) for pid, p in task.parts.items()}
     print(f"stool: {len(task.graph.operations())} operations, collision pieces {pieces}")
-    print(f"assembled: deepest penetration {max(0.0, -deepest) * 1000:.4f} mm, dowel wall contacts {dowel_contacts}")
+    print(
+        f"assembled: deepest penetration {max(0.0, -deepest) * 1000:.4f} mm, dowel wall contacts {dowel_contacts}"
+    )
     if not args.no_render:
         import matplotlib.pyplot as plt
 
         from connector_envs.render import exploded_poses, render_scene
 
         ep, ec = exploded_poses(task)
-        plt.imsave(out / "exploded.png", render_scene(assembled_scene(task, ep, ec), 640, 480, show_sites=True))
+        plt.imsave(
+            out / "exploded.png", render_scene(assembled_scene(task, ep, ec), 640, 480, show_sites=True)
+        )
         print(f"wrote {out / 'exploded.png'}")
-    return {"deepest": float(deepest), "dowel_contacts": float(dowel_contacts), "operations": float(len(task.graph.operations()))}
+    return {
+        "deepest": float(deepest),
+        "dowel_contacts": float(dowel_contacts),
+        "operations": float(len(task.graph.operations())),
+    }
 
 
 if __name__ == "__main__":

@@ -83,7 +83,9 @@ def test_single_pair_is_canonical_and_flagged():
         np.testing.assert_allclose(pose.apply(xa), xb, atol=1e-12)
         np.testing.assert_allclose(pose.rotate(na), -nb, atol=1e-12)
         # canonical = least rotation that makes the normals opposite
-        assert geodesic_distance(np.eye(3), pose.R) == pytest.approx(np.arccos(np.clip(na @ -nb, -1, 1)), abs=1e-9)
+        assert geodesic_distance(np.eye(3), pose.R) == pytest.approx(
+            np.arccos(np.clip(na @ -nb, -1, 1)), abs=1e-9
+        )
         np.testing.assert_allclose(np.abs(pose.free_axis @ nb), 1.0, atol=1e-12)
 
 
@@ -103,9 +105,9 @@ def test_antiparallel_shortest_arc_is_a_half_turn():
 def test_collinear_points_with_normals_along_the_line_are_flagged():
     xa = np.array([[0, 0, 0], [0, 0, 0.1]], float)
     na = np.array([[0, 0, 1], [0, 0, 1]], float)
-    pose = align(xa, na, xa + [1, 0, 0], -na)
+    pose = align(xa, na, xa + np.array([1.0, 0.0, 0.0]), -na)
     assert pose.free_axis is not None
-    np.testing.assert_allclose(pose.apply(xa), xa + [1, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(pose.apply(xa), xa + np.array([1.0, 0.0, 0.0]), atol=1e-12)
 
 
 def test_no_rotation_information_is_degenerate():
@@ -191,7 +193,9 @@ def test_connector_poses_sit_in_their_holes(bench_path):
     assert set(conns) == {"dw1", "dw2", "sc1", "sc2"}
     x, n = g.attachment(AttachmentRef("rail", "d1"))
     np.testing.assert_allclose(conns["dw1"].t, parts["rail"].apply(x), atol=1e-12)
-    np.testing.assert_allclose(conns["dw1"].R[:, 2], parts["rail"].rotate(n), atol=1e-12)  # +z along the hole normal
+    np.testing.assert_allclose(
+        conns["dw1"].R[:, 2], parts["rail"].rotate(n), atol=1e-12
+    )  # +z along the hole normal
     # The screw's +z points out of the leg, towards the seat (its head side).
     np.testing.assert_allclose(conns["sc1"].R[:, 2], [0, 0, 1], atol=1e-12)
     np.testing.assert_allclose(conns["sc1"].t, [0, 0, 0.2], atol=1e-12)

@@ -73,44 +73,198 @@ SCREW0 = ["connections", 2, "instances", 0]
 
 # (rule, mutation, expected path prefix of the error, words the message must contain)
 RULES = [
-    ("unknown node in composition", _set(["composition", 0, 1], "ghost"), "composition[0][1]", ["unknown node 'ghost'", "valid nodes", "seat"]),
+    (
+        "unknown node in composition",
+        _set(["composition", 0, 1], "ghost"),
+        "composition[0][1]",
+        ["unknown node 'ghost'", "valid nodes", "seat"],
+    ),
     ("duplicate part id", _set(["parts", 1, "id"], "leg_a"), "parts[1].id", ["duplicate id 'leg_a'"]),
-    ("duplicate instance id", _set([*DOWEL0, "id"], "mt1"), "connections[1].instances[0].id", ["duplicate id 'mt1'"]),
-    ("duplicate connector id", _set(["connectors", 1, "id"], "dowel_8x30"), "connectors[1].id", ["duplicate connector id"]),
-    ("non-unit normal", _set(["parts", 2, "attachments", 0, "normal"], [-2.0, 0.0, 0.0]), "parts[2].attachments[0].normal", ["unit vector", "length 2"]),
-    ("zero normal", _set(["parts", 2, "attachments", 0, "normal"], [0.0, 0.0, 0.0]), "parts[2].attachments[0].normal", ["unit vector", "length 0"]),
-    ("NaN normal", _set(["parts", 2, "attachments", 0, "normal"], [math.nan, 0.0, 0.0]), "parts[2].attachments[0].normal[0]", ["finite"]),
-    ("inf position", _set(["parts", 2, "attachments", 0, "position"], [math.inf, 0.0, 0.0]), "parts[2].attachments[0].position[0]", ["finite"]),
-    ("two parents", _append(["composition"], ["bench", "rail"]), "composition[5][1]", ["two parents", "'frame'", "'bench'"]),
+    (
+        "duplicate instance id",
+        _set([*DOWEL0, "id"], "mt1"),
+        "connections[1].instances[0].id",
+        ["duplicate id 'mt1'"],
+    ),
+    (
+        "duplicate connector id",
+        _set(["connectors", 1, "id"], "dowel_8x30"),
+        "connectors[1].id",
+        ["duplicate connector id"],
+    ),
+    (
+        "non-unit normal",
+        _set(["parts", 2, "attachments", 0, "normal"], [-2.0, 0.0, 0.0]),
+        "parts[2].attachments[0].normal",
+        ["unit vector", "length 2"],
+    ),
+    (
+        "zero normal",
+        _set(["parts", 2, "attachments", 0, "normal"], [0.0, 0.0, 0.0]),
+        "parts[2].attachments[0].normal",
+        ["unit vector", "length 0"],
+    ),
+    (
+        "NaN normal",
+        _set(["parts", 2, "attachments", 0, "normal"], [math.nan, 0.0, 0.0]),
+        "parts[2].attachments[0].normal[0]",
+        ["finite"],
+    ),
+    (
+        "inf position",
+        _set(["parts", 2, "attachments", 0, "position"], [math.inf, 0.0, 0.0]),
+        "parts[2].attachments[0].position[0]",
+        ["finite"],
+    ),
+    (
+        "two parents",
+        _append(["composition"], ["bench", "rail"]),
+        "composition[5][1]",
+        ["two parents", "'frame'", "'bench'"],
+    ),
     ("two roots", _delete(["composition", 0]), "composition", ["one root", "bench", "frame"]),
-    ("part with children", _append(["composition"], ["seat", "frame"]), "composition[5][0]", ["part 'seat' cannot have children"]),
-    ("cycle", lambda d: (d["assemblies"].extend([{"id": "x", "name": "X"}, {"id": "y", "name": "Y"}]),
-                         d["composition"].extend([["x", "y"], ["y", "x"]])), "composition", ["cycle"]),
-    ("sub-assembly with one child", lambda d: (d["assemblies"].append({"id": "solo", "name": "Solo"}),
-                                               d["composition"].__setitem__(1, ["bench", "solo"]),
-                                               d["composition"].append(["solo", "seat"])), "assemblies[2]", ["at least two children"]),
-    ("connection between non-siblings", _set(["connections", 2, "nodes"], ["leg_a", "seat"]), "connections[2].nodes", ["not siblings"]),
-    ("mortise-tenon with a connector", _set([*INST0, "connector"], "dowel_8x30"), "connections[0].instances[0].connector", ["no connector", "null"]),
-    ("dowel without a connector", _set([*DOWEL0, "connector"], None), "connections[1].instances[0].connector", ["needs a connector", "dowel_8x30"]),
-    ("unknown connector", _set([*DOWEL0, "connector"], "dowel_6x20"), "connections[1].instances[0].connector", ["unknown connector 'dowel_6x20'", "valid: dowel_8x30"]),
-    ("connector of the wrong type", _set([*DOWEL0, "connector"], "screw_4x40"), "connections[1].instances[0].connector", ["is a screw, not a dowel", "dowel_8x30"]),
+    (
+        "part with children",
+        _append(["composition"], ["seat", "frame"]),
+        "composition[5][0]",
+        ["part 'seat' cannot have children"],
+    ),
+    (
+        "cycle",
+        lambda d: (
+            d["assemblies"].extend([{"id": "x", "name": "X"}, {"id": "y", "name": "Y"}]),
+            d["composition"].extend([["x", "y"], ["y", "x"]]),
+        ),
+        "composition",
+        ["cycle"],
+    ),
+    (
+        "sub-assembly with one child",
+        lambda d: (
+            d["assemblies"].append({"id": "solo", "name": "Solo"}),
+            d["composition"].__setitem__(1, ["bench", "solo"]),
+            d["composition"].append(["solo", "seat"]),
+        ),
+        "assemblies[2]",
+        ["at least two children"],
+    ),
+    (
+        "connection between non-siblings",
+        _set(["connections", 2, "nodes"], ["leg_a", "seat"]),
+        "connections[2].nodes",
+        ["not siblings"],
+    ),
+    (
+        "mortise-tenon with a connector",
+        _set([*INST0, "connector"], "dowel_8x30"),
+        "connections[0].instances[0].connector",
+        ["no connector", "null"],
+    ),
+    (
+        "dowel without a connector",
+        _set([*DOWEL0, "connector"], None),
+        "connections[1].instances[0].connector",
+        ["needs a connector", "dowel_8x30"],
+    ),
+    (
+        "unknown connector",
+        _set([*DOWEL0, "connector"], "dowel_6x20"),
+        "connections[1].instances[0].connector",
+        ["unknown connector 'dowel_6x20'", "valid: dowel_8x30"],
+    ),
+    (
+        "connector of the wrong type",
+        _set([*DOWEL0, "connector"], "screw_4x40"),
+        "connections[1].instances[0].connector",
+        ["is a screw, not a dowel", "dowel_8x30"],
+    ),
     ("screw without pitch", _delete(["connectors", 1, "pitch"]), "connectors[1].pitch", ["positive pitch"]),
-    ("equivalent parts with different layouts", _set(["parts", 1, "attachments", 0, "position"], [0.02, 0.0, 0.06]), "equivalence[0]", ["different attachment layouts"]),
-    ("equivalence of a sub-assembly", _set(["equivalence", 0], ["frame", "seat"]), "equivalence[0][0]", ["'frame' is not a part", "valid parts"]),
-    ("attachment used twice", _set([*SCREW0, "attachment_1"], {"part": "leg_b", "point": "s"}), "connections[2].instances[1].attachment_1", ["already used", "connections[2].instances[0]"]),
-    ("attachment on the wrong side", _set([*INST0, "attachment_1"], {"part": "rail", "point": "d1"}), "connections[0].instances[0].attachment_1.part", ["not under 'leg_a'", "valid parts: leg_a"]),
-    ("unknown attachment point", _set([*INST0, "attachment_1", "point"], "zz"), "connections[0].instances[0].attachment_1.point", ["no attachment 'zz'", "m, d1, d2, s"]),
-    ("kind pair not allowed", _set([*INST0, "attachment_1", "point"], "d1"), "connections[0].instances[0]", ["cannot join a hole and a tenon", "mortise + tenon"]),
-    ("unknown connection type", _set([*INST0, "type"], "glue"), "connections[0].instances[0].type", ["'glue' is not one of", "mortise_tenon, dowel, screw"]),
-    ("unknown attachment kind", _set(["parts", 2, "attachments", 0, "kind"], "nail"), "parts[2].attachments[0].kind", ["not one of", "tenon"]),
+    (
+        "equivalent parts with different layouts",
+        _set(["parts", 1, "attachments", 0, "position"], [0.02, 0.0, 0.06]),
+        "equivalence[0]",
+        ["different attachment layouts"],
+    ),
+    (
+        "equivalence of a sub-assembly",
+        _set(["equivalence", 0], ["frame", "seat"]),
+        "equivalence[0][0]",
+        ["'frame' is not a part", "valid parts"],
+    ),
+    (
+        "attachment used twice",
+        _set([*SCREW0, "attachment_1"], {"part": "leg_b", "point": "s"}),
+        "connections[2].instances[1].attachment_1",
+        ["already used", "connections[2].instances[0]"],
+    ),
+    (
+        "attachment on the wrong side",
+        _set([*INST0, "attachment_1"], {"part": "rail", "point": "d1"}),
+        "connections[0].instances[0].attachment_1.part",
+        ["not under 'leg_a'", "valid parts: leg_a"],
+    ),
+    (
+        "unknown attachment point",
+        _set([*INST0, "attachment_1", "point"], "zz"),
+        "connections[0].instances[0].attachment_1.point",
+        ["no attachment 'zz'", "m, d1, d2, s"],
+    ),
+    (
+        "kind pair not allowed",
+        _set([*INST0, "attachment_1", "point"], "d1"),
+        "connections[0].instances[0]",
+        ["cannot join a hole and a tenon", "mortise + tenon"],
+    ),
+    (
+        "unknown connection type",
+        _set([*INST0, "type"], "glue"),
+        "connections[0].instances[0].type",
+        ["'glue' is not one of", "mortise_tenon, dowel, screw"],
+    ),
+    (
+        "unknown attachment kind",
+        _set(["parts", 2, "attachments", 0, "kind"], "nail"),
+        "parts[2].attachments[0].kind",
+        ["not one of", "tenon"],
+    ),
     ("children not connected", _delete(["connections", 1]), "connections", ["not all connected", "leg_b"]),
-    ("duplicate edge", _append(["connections"], {"nodes": ["rail", "leg_a"], "instances": []}), "connections[3].nodes", ["already connected"]),
-    ("edge without instances", _set(["connections", 0, "instances"], []), "connections[0].instances", ["at least one instance"]),
-    ("position as a string", _set(["parts", 0, "attachments", 0, "position"], "0 0 0"), "parts[0].attachments[0].position", ["expected a list"]),
-    ("number as a bool", _set(["connectors", 0, "length"], True), "connectors[0].length", ["expected a number"]),
+    (
+        "duplicate edge",
+        _append(["connections"], {"nodes": ["rail", "leg_a"], "instances": []}),
+        "connections[3].nodes",
+        ["already connected"],
+    ),
+    (
+        "edge without instances",
+        _set(["connections", 0, "instances"], []),
+        "connections[0].instances",
+        ["at least one instance"],
+    ),
+    (
+        "position as a string",
+        _set(["parts", 0, "attachments", 0, "position"], "0 0 0"),
+        "parts[0].attachments[0].position",
+        ["expected a list"],
+    ),
+    (
+        "number as a bool",
+        _set(["connectors", 0, "length"], True),
+        "connectors[0].length",
+        ["expected a number"],
+    ),
     ("negative size", _set(["connectors", 0, "diameter"], -0.008), "connectors[0].diameter", ["positive"]),
-    ("vector of two", _set(["parts", 0, "attachments", 0, "normal"], [1.0, 0.0]), "parts[0].attachments[0].normal", ["3 numbers"]),
-    ("unknown field", _set(["parts", 0, "colour"], "red"), "parts[0].colour", ["unknown field", "attachments"]),
+    (
+        "vector of two",
+        _set(["parts", 0, "attachments", 0, "normal"], [1.0, 0.0]),
+        "parts[0].attachments[0].normal",
+        ["3 numbers"],
+    ),
+    (
+        "unknown field",
+        _set(["parts", 0, "colour"], "red"),
+        "parts[0].colour",
+        ["unknown field", "attachments"],
+    ),
     ("missing field", _delete(["parts", 0, "name"]), "parts[0].name", ["missing"]),
     ("parts not a list", _set(["parts"], {"a": 1}), "parts", ["expected a list"]),
     ("wrong schema version", _set(["schema_version"], 2), "schema_version", ["unsupported version 2"]),
@@ -147,9 +301,14 @@ def test_hand_built_graph_is_validated_too(bench_path):
 # ---- mutation fuzzing: every failure is a GraphError --------------------------------------------
 
 JUNK = st.one_of(
-    st.none(), st.booleans(), st.integers(-3, 10**400), st.floats(allow_nan=True, allow_infinity=True),
-    st.text(max_size=6), st.sampled_from(["leg_a", "rail", "frame", "bench", "seat", "d1", "dowel", "screw", "hole"]),
-    st.lists(st.floats(-1, 1), max_size=4), st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
+    st.none(),
+    st.booleans(),
+    st.integers(-3, 10**400),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=6),
+    st.sampled_from(["leg_a", "rail", "frame", "bench", "seat", "d1", "dowel", "screw", "hole"]),
+    st.lists(st.floats(-1, 1), max_size=4),
+    st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
 )
 
 
@@ -168,7 +327,13 @@ ALL_PATHS = _paths(BENCH)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(edits=st.lists(st.tuples(st.sampled_from(ALL_PATHS), JUNK, st.sampled_from(["set", "delete"])), min_size=1, max_size=3))
+@given(
+    edits=st.lists(
+        st.tuples(st.sampled_from(ALL_PATHS), JUNK, st.sampled_from(["set", "delete"])),
+        min_size=1,
+        max_size=3,
+    )
+)
 def test_mutations_raise_only_graph_errors(edits):
     d = copy.deepcopy(BENCH)
     for path, value, action in edits:
@@ -207,7 +372,10 @@ def test_bench_operations(bench_path):
     ]
     # Dowels go into the fixed side first, then the held part is pushed onto their upper ends.
     assert [(str(a), str(b)) for a, b in ops[1].pairs] == [("rail/d1", "dw1/lower")]
-    assert [(str(a), str(b)) for a, b in ops[3].pairs] == [("dw1/upper", "leg_b/d1"), ("dw2/upper", "leg_b/d2")]
+    assert [(str(a), str(b)) for a, b in ops[3].pairs] == [
+        ("dw1/upper", "leg_b/d1"),
+        ("dw2/upper", "leg_b/d2"),
+    ]
     assert ops[3].fixed == ("leg_a", "rail", "dw1", "dw2")
     # The screw-only join clamps the seat onto the frame: the seat is part of the fixed component.
     assert "seat" in ops[4].fixed and ops[4].held == ("sc1",)
@@ -218,17 +386,27 @@ def test_operations_expand_k_dowels_into_k_plus_one(bench_dict):
     # Four dowels between rail and leg_b: 4 dowel insertions, then one insertion of leg_b.
     for z in (0.04, 0.05):
         bench_dict["parts"][1]["attachments"].append(
-            {"id": f"x{z}", "kind": "hole", "position": [0.02, 0.0, z], "normal": [1.0, 0.0, 0.0]})
+            {"id": f"x{z}", "kind": "hole", "position": [0.02, 0.0, z], "normal": [1.0, 0.0, 0.0]}
+        )
     bench_dict["parts"][0]["attachments"] = copy.deepcopy(bench_dict["parts"][1]["attachments"])
     for z, rz in ((0.04, -0.01), (0.05, 0.0)):
         bench_dict["parts"][2]["attachments"].append(
-            {"id": f"x{z}", "kind": "hole", "position": [0.15, 0.0, rz], "normal": [1.0, 0.0, 0.0]})
+            {"id": f"x{z}", "kind": "hole", "position": [0.15, 0.0, rz], "normal": [1.0, 0.0, 0.0]}
+        )
         bench_dict["connections"][1]["instances"].append(
-            {"id": f"dw{z}", "type": "dowel", "connector": "dowel_8x30",
-             "attachment_1": {"part": "rail", "point": f"x{z}"}, "attachment_2": {"part": "leg_b", "point": f"x{z}"}})
+            {
+                "id": f"dw{z}",
+                "type": "dowel",
+                "connector": "dowel_8x30",
+                "attachment_1": {"part": "rail", "point": f"x{z}"},
+                "attachment_2": {"part": "leg_b", "point": f"x{z}"},
+            }
+        )
     ops = load_graph(bench_dict).operations()
     stages = [(o.type, o.stage) for o in ops if o.node == "frame"]
-    assert stages == [("mortise_tenon", "insertion")] + [("dowel", "connector_insertion")] * 4 + [("dowel", "insertion")]
+    assert stages == [("mortise_tenon", "insertion")] + [("dowel", "connector_insertion")] * 4 + [
+        ("dowel", "insertion")
+    ]
 
 
 def test_operations_are_deterministic_and_respect_dependencies(bench_path):

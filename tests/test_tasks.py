@@ -125,10 +125,15 @@ def test_tenons_pegs_and_studs_are_really_open(task):
             side = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
             side /= np.linalg.norm(side)
             two = {hole.part: design[hole.part]}
-            model, data = _forward(task, {**two, pin.part: _offset(design[pin.part], 0.5e-3 * normal)}, floor=False)
+            model, data = _forward(
+                task, {**two, pin.part: _offset(design[pin.part], 0.5e-3 * normal)}, floor=False
+            )
             assert _contacts(model, data) == [], f"{inst.id}: {hole} is not open"
-            model, data = _forward(task, {**two, pin.part: _offset(design[pin.part], 0.5e-3 * normal + 0.4e-3 * side)},
-                                   floor=False)
+            model, data = _forward(
+                task,
+                {**two, pin.part: _offset(design[pin.part], 0.5e-3 * normal + 0.4e-3 * side)},
+                floor=False,
+            )
             assert _contacts(model, data), f"{inst.id}: no wall around {hole}"
 
 
@@ -150,7 +155,9 @@ def test_regenerating_assets_reproduces_the_manifests():
 
 
 def test_assets_folder_has_one_folder_per_task():
-    assert sorted(p.name for p in assets_dir().iterdir() if p.is_dir() and not p.name.startswith("_")) == sorted(TASKS)
+    assert sorted(
+        p.name for p in assets_dir().iterdir() if p.is_dir() and not p.name.startswith("_")
+    ) == sorted(TASKS)
 
 
 def test_clearances_are_below_perturbation_and_success_threshold(task):

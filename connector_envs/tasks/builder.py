@@ -92,12 +92,22 @@ class TaskBuilder:
     _counters: dict[str, int] = field(default_factory=dict)
 
     # ---- declarations --------------------------------------------------------------------------------
-    def part(self, id: str, name: str, bodies: list[Body], translation: tuple[float, float, float],
-             rotation: np.ndarray | None = None) -> None:
-        pose = Pose(np.eye(3) if rotation is None else np.asarray(rotation, float), np.asarray(translation, float))
+    def part(
+        self,
+        id: str,
+        name: str,
+        bodies: list[Body],
+        translation: tuple[float, float, float],
+        rotation: np.ndarray | None = None,
+    ) -> None:
+        pose = Pose(
+            np.eye(3) if rotation is None else np.asarray(rotation, float), np.asarray(translation, float)
+        )
         self._parts[id] = TaskPart(id, name, PartGeometry(list(bodies)), pose)
 
-    def connector(self, id: str, type: str, diameter: float, length: float, pitch: float | None = None) -> None:
+    def connector(
+        self, id: str, type: str, diameter: float, length: float, pitch: float | None = None
+    ) -> None:
         self._connectors[id] = ConnectorSpec(id, type, diameter, length, pitch)  # type: ignore[arg-type]
 
     def assembly(self, id: str, name: str, children: list[str]) -> None:
@@ -106,24 +116,41 @@ class TaskBuilder:
     def equivalent(self, a: str, b: str) -> None:
         self._equivalence.append((a, b))
 
-    def local(self, part: str, at: tuple[float, float, float], normal: tuple[float, float, float]
-              ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    def local(
+        self, part: str, at: tuple[float, float, float], normal: tuple[float, float, float]
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """A world point and normal in ``part``'s frame (rounded to :data:`DECIMALS`)."""
         pose = self._parts[part].pose
         x = pose.R.T @ (np.asarray(at, float) - pose.t)
         n = pose.R.T @ np.asarray(normal, float)
         return _round(x), _round(n)
 
-    def feature(self, part: str, id: str, kind: str, at: tuple[float, float, float],
-                normal: tuple[float, float, float], diameter: float, depth: float) -> Attachment:
+    def feature(
+        self,
+        part: str,
+        id: str,
+        kind: str,
+        at: tuple[float, float, float],
+        normal: tuple[float, float, float],
+        diameter: float,
+        depth: float,
+    ) -> Attachment:
         """Add a feature (and its attachment point) given in world coordinates of the design pose."""
         x, n = self.local(part, at, normal)
         return self._parts[part].geometry.add(Attachment(id, kind, x, n, _r(diameter), _r(depth)))  # type: ignore[arg-type]
 
     # ---- joints --------------------------------------------------------------------------------------
-    def mortise_tenon(self, nodes: tuple[str, str], hole: tuple[str, str], pin: tuple[str, str],
-                      at: tuple[float, float, float], normal: tuple[float, float, float], size: float,
-                      length: float, style: MateStyle = "tenon") -> None:
+    def mortise_tenon(
+        self,
+        nodes: tuple[str, str],
+        hole: tuple[str, str],
+        pin: tuple[str, str],
+        at: tuple[float, float, float],
+        normal: tuple[float, float, float],
+        size: float,
+        length: float,
+        style: MateStyle = "tenon",
+    ) -> None:
         """A tenon / peg / stud on ``pin`` into a mortise / hole / socket of ``hole``.
 
         ``normal`` points out of the hole's part (towards the pin's part); ``size`` is the tenon's side or
@@ -134,8 +161,15 @@ class TaskBuilder:
         self.feature(pin[0], pin[1], style, at, _neg(normal), size, length)
         self._add(nodes, "mortise_tenon", None, (hole, pin), ordered=False)
 
-    def dowel(self, nodes: tuple[str, str], a: tuple[str, str], b: tuple[str, str], at: tuple[float, float, float],
-              normal: tuple[float, float, float], connector: str) -> None:
+    def dowel(
+        self,
+        nodes: tuple[str, str],
+        a: tuple[str, str],
+        b: tuple[str, str],
+        at: tuple[float, float, float],
+        normal: tuple[float, float, float],
+        connector: str,
+    ) -> None:
         """A dowel half in ``a`` and half in ``b``; ``normal`` points out of ``a``."""
         spec = self._connectors[connector]
         d, depth = spec.diameter + 2 * CLEARANCE["dowel"], spec.length / 2 + BOTTOM_GAP
@@ -143,9 +177,16 @@ class TaskBuilder:
         self.feature(b[0], b[1], "hole", at, _neg(normal), d, depth)
         self._add(nodes, "dowel", connector, (a, b), ordered=False)
 
-    def screw(self, nodes: tuple[str, str], thread: tuple[str, str], clamp: tuple[str, str],
-              at: tuple[float, float, float], normal: tuple[float, float, float], connector: str,
-              spare: bool = False) -> None:
+    def screw(
+        self,
+        nodes: tuple[str, str],
+        thread: tuple[str, str],
+        clamp: tuple[str, str],
+        at: tuple[float, float, float],
+        normal: tuple[float, float, float],
+        connector: str,
+        spare: bool = False,
+    ) -> None:
         """A screw through a clearance hole in ``clamp`` into a pilot hole in ``thread``.
 
         ``at`` is on the joint interface, ``normal`` points out of the threaded part (towards the head).
@@ -158,20 +199,43 @@ class TaskBuilder:
         pilot = spec.length - through + BOTTOM_GAP
         if pilot <= BOTTOM_GAP:
             raise ValueError(f"screw {connector} is shorter than {clamp[0]} is thick ({through} m)")
-        self.feature(thread[0], thread[1], "screw_hole", at, normal, spec.diameter + 2 * CLEARANCE["screw_pilot"], pilot)
-        self.feature(clamp[0], clamp[1], "screw_hole", at, _neg(normal),
-                     spec.diameter + 2 * CLEARANCE["screw_through"], through)
+        self.feature(
+            thread[0],
+            thread[1],
+            "screw_hole",
+            at,
+            normal,
+            spec.diameter + 2 * CLEARANCE["screw_pilot"],
+            pilot,
+        )
+        self.feature(
+            clamp[0],
+            clamp[1],
+            "screw_hole",
+            at,
+            _neg(normal),
+            spec.diameter + 2 * CLEARANCE["screw_through"],
+            through,
+        )
         if not spare:
             self._add(nodes, "screw", connector, (thread, clamp), ordered=True)
 
-    def _add(self, nodes: tuple[str, str], type: str, connector: str | None,
-             refs: tuple[tuple[str, str], tuple[str, str]], ordered: bool) -> None:
+    def _add(
+        self,
+        nodes: tuple[str, str],
+        type: str,
+        connector: str | None,
+        refs: tuple[tuple[str, str], tuple[str, str]],
+        ordered: bool,
+    ) -> None:
         key = frozenset(nodes)
         if key not in self._edges:
             self._edges[key] = (nodes, [])
         prefix = {"mortise_tenon": "mt", "dowel": "dw", "screw": "sc"}[type]
         self._counters[prefix] = self._counters.get(prefix, 0) + 1
-        self._edges[key][1].append(_Instance(f"{prefix}{self._counters[prefix]}", type, connector, refs, ordered))
+        self._edges[key][1].append(
+            _Instance(f"{prefix}{self._counters[prefix]}", type, connector, refs, ordered)
+        )
 
     # ---- output --------------------------------------------------------------------------------------
     def build(self) -> TaskDefinition:
@@ -188,19 +252,27 @@ class TaskBuilder:
                     if inst.ordered:
                         raise ValueError(f"{inst.id}: the threaded part {first[0]} must be under {nodes[0]}")
                     first, second = second, first
-                out.append({
-                    "id": inst.id, "type": inst.type, "connector": inst.connector,
-                    "attachment_1": {"part": first[0], "point": first[1]},
-                    "attachment_2": {"part": second[0], "point": second[1]},
-                })
+                out.append(
+                    {
+                        "id": inst.id,
+                        "type": inst.type,
+                        "connector": inst.connector,
+                        "attachment_1": {"part": first[0], "point": first[1]},
+                        "attachment_2": {"part": second[0], "point": second[1]},
+                    }
+                )
             connections.append({"nodes": list(nodes), "instances": out})
         data = {
             "schema_version": 1,
             "name": self.name,
             "connectors": [_spec_dict(c) for c in self._connectors.values()],
             "parts": [
-                {"id": p.id, "name": p.name, "geometry": f"meshes/{p.id}.obj",
-                 "attachments": [_attachment_dict(a) for a in p.geometry.sorted_features()]}
+                {
+                    "id": p.id,
+                    "name": p.name,
+                    "geometry": f"meshes/{p.id}.obj",
+                    "attachments": [_attachment_dict(a) for a in p.geometry.sorted_features()],
+                }
                 for p in self._parts.values()
             ],
             "assemblies": [{"id": a, "name": n} for a, n, _ in self._assemblies],
@@ -209,7 +281,9 @@ class TaskBuilder:
             "connections": connections,
         }
         graph = load_graph(data)
-        return TaskDefinition(self.name, self.title, self.description, graph, dict(self._parts), dict(self.parameters))
+        return TaskDefinition(
+            self.name, self.title, self.description, graph, dict(self._parts), dict(self.parameters)
+        )
 
 
 def _r(v: float) -> float:
@@ -233,5 +307,11 @@ def _spec_dict(c: ConnectorSpec) -> dict[str, Any]:
 
 
 def _attachment_dict(a: Attachment) -> dict[str, Any]:
-    return {"id": a.id, "kind": a.kind, "position": list(a.position), "normal": list(a.normal),
-            "diameter": a.diameter, "depth": a.depth}
+    return {
+        "id": a.id,
+        "kind": a.kind,
+        "position": list(a.position),
+        "normal": list(a.normal),
+        "diameter": a.diameter,
+        "depth": a.depth,
+    }

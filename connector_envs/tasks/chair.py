@@ -33,7 +33,7 @@ def build() -> TaskDefinition:
     p = PARAMETERS
     w, leg, ly = p["seat_width"], p["leg"], p["leg_y"]
     rail, back = p["rail"], p["backrest"]
-    b = TaskBuilder("chair", "Chair", __doc__.strip().splitlines()[0], parameters=p)
+    b = TaskBuilder("chair", "Chair", __doc__.strip(), parameters=p)
     b.connector("dowel_8x30", "dowel", **p["dowel"])
     b.connector("screw_4x55", "screw", **p["screw"])
 
@@ -47,7 +47,12 @@ def build() -> TaskDefinition:
     ]
     b.part("side_frame_left", "Side frame (left)", frame, (-w / 2 - leg / 2, 0.0, 0.0))
     b.part("side_frame_right", "Side frame (right)", frame, (w / 2 + leg / 2, 0.0, 0.0))
-    b.part("backrest", "Backrest", [Box((0.0, 0.0, 0.0), (w, back["thickness"], back["height"]))], (0.0, ly, back["z"]))
+    b.part(
+        "backrest",
+        "Backrest",
+        [Box((0.0, 0.0, 0.0), (w, back["thickness"], back["height"]))],
+        (0.0, ly, back["z"]),
+    )
     rail_box = [Box((0.0, 0.0, 0.0), (w, rail["depth"], rail["height"]))]
     b.part("front_rail", "Rail", rail_box, (0.0, -ly, rail["z"]))
     b.part("back_rail", "Rail", rail_box, (0.0, ly, rail["z"]))
@@ -55,31 +60,58 @@ def build() -> TaskDefinition:
     b.part("seat", "Seat", [Box((0.0, 0.0, 0.0), (w, 2 * ly + leg, p["seat_thickness"]))], (0.0, 0.0, seat_z))
 
     b.assembly("chair", "Chair", ["frame", "seat"])
-    b.assembly("frame", "Frame", ["side_frame_left", "backrest", "front_rail", "back_rail", "side_frame_right"])
+    b.assembly(
+        "frame", "Frame", ["side_frame_left", "backrest", "front_rail", "back_rail", "side_frame_right"]
+    )
     b.equivalent("front_rail", "back_rail")
 
     # Dowels: left frame first (backrest, front rail, back rail), then the right frame onto all three.
-    members = (("backrest", ly, back["z"], "backrest"), ("front_rail", -ly, rail["z"], "rail"),
-               ("back_rail", ly, rail["z"], "rail"))
-    for side, x, out in (("side_frame_left", -w / 2, (1.0, 0.0, 0.0)), ("side_frame_right", w / 2, (-1.0, 0.0, 0.0))):
+    members = (
+        ("backrest", ly, back["z"], "backrest"),
+        ("front_rail", -ly, rail["z"], "rail"),
+        ("back_rail", ly, rail["z"], "rail"),
+    )
+    for side, x, out in (
+        ("side_frame_left", -w / 2, (1.0, 0.0, 0.0)),
+        ("side_frame_right", w / 2, (-1.0, 0.0, 0.0)),
+    ):
         end = "l" if x < 0 else "r"
         for member, y, z, kind in members:
             for k, dz in enumerate(p["dowel_offsets"][kind]):
                 nodes = (side, member) if end == "l" else (member, side)
-                b.dowel(nodes, a=(side, f"d_{member}_{k}"), b=(member, f"d_{end}{k}"), at=(x, y, z + dz),
-                        normal=out, connector="dowel_8x30")
+                b.dowel(
+                    nodes,
+                    a=(side, f"d_{member}_{k}"),
+                    b=(member, f"d_{end}{k}"),
+                    at=(x, y, z + dz),
+                    normal=out,
+                    connector="dowel_8x30",
+                )
 
     # Seat: one peg into each rail, then screws up through the rails into the seat.
     rail_top = rail["z"] + rail["height"] / 2
     for r, y in (("front_rail", -ly), ("back_rail", ly)):
-        b.mortise_tenon(("seat", "frame"), hole=(r, "peg_hole"), pin=("seat", f"peg_{_fb(y)}"),
-                        at=(p["peg"]["x"], y, rail_top), normal=(0.0, 0.0, 1.0),
-                        size=p["peg"]["diameter"], length=p["peg"]["length"], style="peg")
+        b.mortise_tenon(
+            ("seat", "frame"),
+            hole=(r, "peg_hole"),
+            pin=("seat", f"peg_{_fb(y)}"),
+            at=(p["peg"]["x"], y, rail_top),
+            normal=(0.0, 0.0, 1.0),
+            size=p["peg"]["diameter"],
+            length=p["peg"]["length"],
+            style="peg",
+        )
     for r, y in (("front_rail", -ly), ("back_rail", ly)):
         for k, x in enumerate(p["rail_screw_x"]):
-            b.screw(("seat", "frame"), thread=("seat", f"s_{_fb(y)}{k}"), clamp=(r, f"s{k}"), at=(x, y, rail_top),
-                    normal=(0.0, 0.0, -1.0), connector="screw_4x55",
-                    spare=(r == "front_rail" and x == 0.0))  # the front rail's middle hole stays empty
+            b.screw(
+                ("seat", "frame"),
+                thread=("seat", f"s_{_fb(y)}{k}"),
+                clamp=(r, f"s{k}"),
+                at=(x, y, rail_top),
+                normal=(0.0, 0.0, -1.0),
+                connector="screw_4x55",
+                spare=(r == "front_rail" and x == 0.0),
+            )  # the front rail's middle hole stays empty
     return b.build()
 
 

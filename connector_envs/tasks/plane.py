@@ -28,7 +28,7 @@ PARAMETERS = {
 
 def build() -> TaskDefinition:
     p = PARAMETERS
-    b = TaskBuilder("plane", "Plane Model", __doc__.strip().splitlines()[0], parameters=p)
+    b = TaskBuilder("plane", "Plane Model", __doc__.strip(), parameters=p)
     b.connector("dowel_8x20", "dowel", **p["axle"])
     fx, fy, fz = p["fuselage"]
     wr, ww = p["wheel"]["radius"], p["wheel"]["width"]
@@ -52,8 +52,11 @@ def build() -> TaskDefinition:
     b.part("canopy", "Canopy", [Box((0.0, 0.0, 0.0), (cx, cy, cz))], (30 * MM, 0.0, top + cz / 2))
     hub = p["hub"]
     bx, by, bz = p["blade"]
-    prop = [Box((0.0, 0.0, 0.0), (hub, hub, hub)),
-            Box((0.0, hub / 2 + by / 2, 0.0), (bx, by, bz)), Box((0.0, -hub / 2 - by / 2, 0.0), (bx, by, bz))]
+    prop = [
+        Box((0.0, 0.0, 0.0), (hub, hub, hub)),
+        Box((0.0, hub / 2 + by / 2, 0.0), (bx, by, bz)),
+        Box((0.0, -hub / 2 - by / 2, 0.0), (bx, by, bz)),
+    ]
     b.part("propeller", "Propeller", prop, (fx / 2 + hub / 2, 0.0, zc))
     px, py, pz = p["spinner"]
     b.part("spinner", "Spinner", [Box((0.0, 0.0, 0.0), (px, py, pz))], (fx / 2 + hub + px / 2, 0.0, zc))
@@ -62,29 +65,99 @@ def build() -> TaskDefinition:
     b.part("wheel_left", "Wheel", wheel, (40 * MM, gy / 2, axle_z))
     b.part("wheel_right", "Wheel", wheel, (40 * MM, -gy / 2, axle_z), rot_z(2))
 
-    b.assembly("plane", "Plane", ["fuselage", "wing_left", "wing_right", "stabilizer", "fin", "canopy",
-                                  "propeller_assembly", "landing_gear_assembly"])
+    b.assembly(
+        "plane",
+        "Plane",
+        [
+            "fuselage",
+            "wing_left",
+            "wing_right",
+            "stabilizer",
+            "fin",
+            "canopy",
+            "propeller_assembly",
+            "landing_gear_assembly",
+        ],
+    )
     b.assembly("propeller_assembly", "Propeller", ["propeller", "spinner"])
     b.assembly("landing_gear_assembly", "Landing gear", ["landing_gear", "wheel_left", "wheel_right"])
     b.equivalent("wing_left", "wing_right")
     b.equivalent("wheel_left", "wheel_right")
 
-    b.mortise_tenon(("propeller", "spinner"), hole=("propeller", "front"), pin=("spinner", "peg"),
-                    at=(fx / 2 + hub, 0.0, zc), normal=(1.0, 0.0, 0.0), size=4 * MM, length=4 * MM, style="peg")
+    b.mortise_tenon(
+        ("propeller", "spinner"),
+        hole=("propeller", "front"),
+        pin=("spinner", "peg"),
+        at=(fx / 2 + hub, 0.0, zc),
+        normal=(1.0, 0.0, 0.0),
+        size=4 * MM,
+        length=4 * MM,
+        style="peg",
+    )
     for side, s in (("left", 1.0), ("right", -1.0)):
-        b.dowel(("landing_gear", f"wheel_{side}"), a=("landing_gear", f"axle_{side}"), b=(f"wheel_{side}", "hub"),
-                at=(40 * MM, s * gy / 2, axle_z), normal=(0.0, s, 0.0), connector="dowel_8x20")
+        b.dowel(
+            ("landing_gear", f"wheel_{side}"),
+            a=("landing_gear", f"axle_{side}"),
+            b=(f"wheel_{side}", "hub"),
+            at=(40 * MM, s * gy / 2, axle_z),
+            normal=(0.0, s, 0.0),
+            connector="dowel_8x20",
+        )
     for side, s in (("left", 1.0), ("right", -1.0)):
-        b.mortise_tenon(("fuselage", f"wing_{side}"), hole=("fuselage", f"wing_{side}"), pin=(f"wing_{side}", "tenon"),
-                        at=(wing["x"], s * fy / 2, zc), normal=(0.0, s, 0.0), size=wing["tenon"], length=8 * MM)
-    b.mortise_tenon(("fuselage", "stabilizer"), hole=("fuselage", "tail"), pin=("stabilizer", "peg"),
-                    at=(tail_x, 0.0, top), normal=(0.0, 0.0, 1.0), size=5 * MM, length=6 * MM, style="peg")
-    b.mortise_tenon(("stabilizer", "fin"), hole=("stabilizer", "fin"), pin=("fin", "tenon"),
-                    at=(tail_x, 0.0, top + sz), normal=(0.0, 0.0, 1.0), size=3 * MM, length=4 * MM)
-    b.mortise_tenon(("fuselage", "canopy"), hole=("fuselage", "canopy"), pin=("canopy", "tenon"),
-                    at=(30 * MM, 0.0, top), normal=(0.0, 0.0, 1.0), size=6 * MM, length=6 * MM)
-    b.mortise_tenon(("fuselage", "propeller_assembly"), hole=("propeller", "back"), pin=("fuselage", "nose"),
-                    at=(fx / 2, 0.0, zc), normal=(-1.0, 0.0, 0.0), size=6 * MM, length=7 * MM, style="peg")
-    b.mortise_tenon(("fuselage", "landing_gear_assembly"), hole=("fuselage", "gear"), pin=("landing_gear", "tenon"),
-                    at=(40 * MM, 0.0, zc - fz / 2), normal=(0.0, 0.0, -1.0), size=8 * MM, length=8 * MM)
+        b.mortise_tenon(
+            ("fuselage", f"wing_{side}"),
+            hole=("fuselage", f"wing_{side}"),
+            pin=(f"wing_{side}", "tenon"),
+            at=(wing["x"], s * fy / 2, zc),
+            normal=(0.0, s, 0.0),
+            size=wing["tenon"],
+            length=8 * MM,
+        )
+    b.mortise_tenon(
+        ("fuselage", "stabilizer"),
+        hole=("fuselage", "tail"),
+        pin=("stabilizer", "peg"),
+        at=(tail_x, 0.0, top),
+        normal=(0.0, 0.0, 1.0),
+        size=5 * MM,
+        length=6 * MM,
+        style="peg",
+    )
+    b.mortise_tenon(
+        ("stabilizer", "fin"),
+        hole=("stabilizer", "fin"),
+        pin=("fin", "tenon"),
+        at=(tail_x, 0.0, top + sz),
+        normal=(0.0, 0.0, 1.0),
+        size=3 * MM,
+        length=4 * MM,
+    )
+    b.mortise_tenon(
+        ("fuselage", "canopy"),
+        hole=("fuselage", "canopy"),
+        pin=("canopy", "tenon"),
+        at=(30 * MM, 0.0, top),
+        normal=(0.0, 0.0, 1.0),
+        size=6 * MM,
+        length=6 * MM,
+    )
+    b.mortise_tenon(
+        ("fuselage", "propeller_assembly"),
+        hole=("propeller", "back"),
+        pin=("fuselage", "nose"),
+        at=(fx / 2, 0.0, zc),
+        normal=(-1.0, 0.0, 0.0),
+        size=6 * MM,
+        length=7 * MM,
+        style="peg",
+    )
+    b.mortise_tenon(
+        ("fuselage", "landing_gear_assembly"),
+        hole=("fuselage", "gear"),
+        pin=("landing_gear", "tenon"),
+        at=(40 * MM, 0.0, zc - fz / 2),
+        normal=(0.0, 0.0, -1.0),
+        size=8 * MM,
+        length=8 * MM,
+    )
     return b.build()

@@ -25,7 +25,7 @@ PARAMETERS = {
 def build() -> TaskDefinition:
     p = PARAMETERS
     w, d, h, t = p["inner_width"], p["depth"], p["height"], p["board"]
-    b = TaskBuilder("shoe_shelf", "Shoe Shelf", __doc__.strip().splitlines()[0], parameters=p)
+    b = TaskBuilder("shoe_shelf", "Shoe Shelf", __doc__.strip(), parameters=p)
     b.connector("screw_4x40", "screw", **p["screw"])
     panel = [Box((0.0, 0.0, 0.0), (t, d, h))]
     b.part("side_left", "Side panel", panel, (-w / 2 - t / 2, 0.0, h / 2))
@@ -44,14 +44,26 @@ def build() -> TaskDefinition:
             end = "xn" if x < 0 else "xp"  # which end of the shelf (shelf frame = world axes)
             for k, y in enumerate(p["tenon"]["y"]):
                 (_, ly, _), _ = b.local(side, (x, y, z), out)
-                b.mortise_tenon((shelf_id, side), hole=(side, f"m_{level[shelf_id]}_{_sign(ly)}"),
-                                pin=(shelf_id, f"t_{end}{k}"), at=(x, y, z), normal=out,
-                                size=p["tenon"]["size"], length=p["tenon"]["length"], style="tenon")
+                b.mortise_tenon(
+                    (shelf_id, side),
+                    hole=(side, f"m_{level[shelf_id]}_{_sign(ly)}"),
+                    pin=(shelf_id, f"t_{end}{k}"),
+                    at=(x, y, z),
+                    normal=out,
+                    size=p["tenon"]["size"],
+                    length=p["tenon"]["length"],
+                    style="tenon",
+                )
             for k, y in enumerate(p["screw_y"]):
                 (_, ly, _), _ = b.local(side, (x, y, z), out)
-                b.screw((shelf_id, side), thread=(shelf_id, f"s_{end}{k}"),
-                        clamp=(side, f"s_{level[shelf_id]}_{_sign(ly)}"), at=(x, y, z),
-                        normal=(-out[0], 0.0, 0.0), connector="screw_4x40")
+                b.screw(
+                    (shelf_id, side),
+                    thread=(shelf_id, f"s_{end}{k}"),
+                    clamp=(side, f"s_{level[shelf_id]}_{_sign(ly)}"),
+                    at=(x, y, z),
+                    normal=(-out[0], 0.0, 0.0),
+                    connector="screw_4x40",
+                )
     return b.build()
 
 
