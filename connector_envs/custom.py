@@ -151,12 +151,12 @@ def _grid_cells(mesh: Any, zones: list[tuple[np.ndarray, np.ndarray]]) -> list[A
             cells = split
     out = []
     for cell in cells:
-        m = cell.to_mesh()
-        if len(m.tri_verts) == 0:
+        if cell.volume() <= 1e-12:
             continue
+        m = cell.to_mesh()
         tm = trimesh.Trimesh(np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts), process=True)
         center = tm.bounds.mean(axis=0)
-        if tm.volume > 1e-12 and not any(np.all(center > lo) and np.all(center < hi) for lo, hi in zones):
+        if not any(np.all(center > lo) and np.all(center < hi) for lo, hi in zones):
             out.append(tm)
     return out
 

@@ -1,0 +1,36 @@
+"""An installed wheel finds the shipped graphs and assets (not only a checkout does)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).parent.parent
+
+
+def test_wheel_carries_graphs_and_assets(tmp_path):
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w", str(tmp_path / "wheel")],
+        check=True,
+        capture_output=True,
+    )
+    wheel = next((tmp_path / "wheel").glob("connector_envs-*.whl"))
+    target = tmp_path / "site"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target), str(wheel)],
+        check=True,
+        capture_output=True,
+    )
+    code = (
+        "import connector_envs, sys; from connector_envs.task import load_task, TASKS\n"
+        "assert 'site' in connector_envs.__file__, connector_envs.__file__\n"
+        "for n in TASKS:\n"
+        "    t = load_task(n); assert t.parts and all(p.visual.is_file() for p in t.parts.values())\n"
+        "print(len(load_task('chair').graph.operations()))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(target)}
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "22"
