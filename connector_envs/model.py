@@ -19,7 +19,7 @@ from .task import PartAsset, Task
 #: Contact parameters of the collision class (wood on wood, stiff contacts for mm-scale clearances).
 FRICTION = (0.5, 0.005, 0.0001)
 SOLREF = (0.002, 1.0)
-SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+SOLIMP = (0.999, 0.9999, 0.0001, 0.5, 2.0)  # near-rigid: a 1.5 g dowel pushed at 15 N sinks < 0.05 mm
 MATERIAL_RGBA = {"wood": (0.82, 0.67, 0.47, 1.0), "abs": (0.95, 0.78, 0.1, 1.0)}
 CONNECTOR_RGBA = {"dowel": (0.93, 0.84, 0.65, 1.0), "screw": (0.6, 0.6, 0.65, 1.0)}
 SITE_RGBA = {

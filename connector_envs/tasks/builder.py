@@ -8,7 +8,7 @@ and geometry can never disagree, and mated points coincide at the design pose by
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -28,7 +28,8 @@ CLEARANCE = {
     "screw_pilot": 0.1e-3,
     "screw_through": 0.4e-3,
 }
-#: Extra depth of every blind hole beyond what goes into it (so nothing bottoms out when seated).
+#: Extra depth of blind holes beyond what goes into them, so a part pushed on stops on its face, not on
+#: the hole's bottom. The hole a dowel enters first has no gap: it is the dowel's depth stop.
 BOTTOM_GAP = 0.5e-3
 #: Screw head: diameter and height as multiples of the screw diameter.
 SCREW_HEAD = (2.0, 0.7)
@@ -281,9 +282,28 @@ class TaskBuilder:
             "connections": connections,
         }
         graph = load_graph(data)
+        if self._stop_dowels(graph):
+            return self.build()  # the first holes got their stop depth: write the graph again
         return TaskDefinition(
             self.name, self.title, self.description, graph, dict(self._parts), dict(self.parameters)
         )
+
+    def _stop_dowels(self, graph: AssemblyGraph) -> bool:
+        """The hole a dowel enters first is exactly half the dowel deep, so the dowel bottoms out at its
+        seated pose (a depth stop, like a drilled hole's bottom); the second hole keeps its gap so the part
+        pushed on afterwards stops on its face. Returns True if any depth changed."""
+        changed = False
+        for op in graph.operations():
+            if op.stage != "connector_insertion":
+                continue
+            ref = op.pairs[0][0]
+            spec = self._connectors[op.connector or ""]
+            geometry = self._parts[ref.part].geometry
+            for i, f in enumerate(geometry.features):
+                if f.id == ref.point and f.depth != _r(spec.length / 2):
+                    geometry.features[i] = replace(f, depth=_r(spec.length / 2))
+                    changed = True
+        return changed
 
 
 def _r(v: float) -> float:

@@ -1,0 +1,182 @@
+"""The simulation model of a task: every part and connector a free body, every weld the task may ever need
+declared inactive, a helical slot per screw, a table, lights, a tracking camera and the gripper.
+
+Ids are looked up once into a :class:`SceneIndex`; nothing else in the package looks a name up at run time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from .gripper import FloatingGripper
+from .model import _frame_z, add_connector, add_part, new_spec, quat
+from .task import Task
+
+#: Weld softness: held 0.03-0.17 mm under 20 N in the recipes measured for this project (DESIGN.md §4).
+WELD_SOLREF = (0.005, 1.0)
+WELD_SOLIMP = (0.999, 0.9999, 0.0001, 0.5, 2.0)  # near-hard whatever the masses (a 4 g screw pushed at 15 N)
+#: Screw slot: tiny gravity-compensated body whose hinge and slide are coupled by the pitch.
+SLOT_MASS = 1e-3
+SLOT_ARMATURE = 1e-4
+#: Thread friction (N m) on the slot hinge: pushing alone cannot back-drive the thread.
+THREAD_FRICTION = 0.02
+TABLE_HALF = (0.6, 0.6, 0.02)
+#: Where bodies wait while they take no part in the current operation.
+PARKING = np.array([3.0, 3.0, 0.5])
+
+
+@dataclass
+class Slot:
+    """Ids of one screw's helical slot."""
+
+    body: int
+    hinge_qadr: int
+    hinge_dadr: int
+    slide_qadr: int
+    slide_dadr: int
+    weld: int
+    coupling: float  # rad per m (2 pi / pitch)
+
+
+@dataclass
+class SceneIndex:
+    """Every id the environment needs, looked up once after compiling."""
+
+    bodies: dict[str, int]
+    qadr: dict[str, int]  # free joint qpos address per body
+    dadr: dict[str, int]  # free joint dof address per body
+    geoms: dict[str, np.ndarray]  # collision geoms per body
+    sites: dict[str, int]  # "<body>/<attachment>"
+    pair_weld: dict[frozenset[str], int]  # connection weld per body pair
+    fixture: dict[str, int]  # body <-> world weld per body
+    grasp: dict[str, int]  # flange <-> body weld per body
+    slots: dict[str, Slot]  # per screw instance
+    table: int
+    camera: int
+    all_welds: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+
+
+def _weld(spec: mujoco.MjSpec, name: str, body1: str, body2: str) -> None:
+    eq = spec.add_equality(name=name, type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
+                           name1=body1, name2=body2)
+    eq.active = False
+    data = np.zeros(mujoco.mjNEQDATA)
+    data[6] = 1.0  # identity quaternion
+    data[10] = 1.0  # torquescale
+    eq.data = data
+    eq.solref = WELD_SOLREF
+    eq.solimp = WELD_SOLIMP
+
+
+def connection_pairs(task: Task) -> list[tuple[str, str]]:
+    """Body pairs a connection can weld: part-part for mortise-tenon, connector-part for dowels and screws."""
+    pairs: list[tuple[str, str]] = []
+    for edge in task.graph.connections:
+        for inst in edge.instances:
+            a, b = inst.attachment_1.part, inst.attachment_2.part
+            new = [(a, b)] if inst.type == "mortise_tenon" else [(inst.id, a), (inst.id, b)]
+            pairs += [p for p in new if frozenset(p) not in {frozenset(q) for q in pairs}]
+    return pairs
+
+
+def build_model(task: Task, gripper: FloatingGripper, timestep: float = 0.002) -> tuple[mujoco.MjModel, SceneIndex]:
+    """Compile the task's simulation model and index it."""
+    spec = new_spec(task.name, timestep)
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST  # stiff servos and welds
+    spec.visual.global_.offwidth, spec.visual.global_.offheight = 640, 480
+    world = spec.worldbody
+    world.add_light(name="key", pos=[0.5, -0.8, 1.5], dir=[-0.3, 0.5, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    world.add_light(name="fill", pos=[-0.8, 0.5, 1.0], dir=[0.5, -0.3, -0.6],
+                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.3, 0.3, 0.3])
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+                     rgb1=[0.85, 0.9, 0.97], rgb2=[0.55, 0.62, 0.72], width=64, height=64)
+    collision = spec.find_default("collision")
+    world.add_geom(default=collision, name="table", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[0, 0, -TABLE_HALF[2]],
+                   size=list(TABLE_HALF), rgba=(0.55, 0.45, 0.35, 1.0), group=1)
+    extent = max(float(np.ptp(np.array([p.pose.t for p in task.parts.values()]), axis=0).max()), 0.05)
+    world.add_camera(name="track", pos=[1.2 * extent + 0.1, -1.2 * extent - 0.1, 0.9 * extent + 0.1],
+                     mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODY, targetbody=gripper.flange_name)
+
+    parked = {}
+    for i, pid in enumerate(task.graph.part_by_id):
+        pose = task.parts[pid].pose
+        parked[pid] = add_part(spec, world, task.graph, task.parts[pid], pose.__class__(pose.R, PARKING + [i, 0, 0]))
+    connectors = [inst for e in task.graph.connections for inst in e.instances if inst.type != "mortise_tenon"]
+    for j, inst in enumerate(connectors):
+        from .alignment import Pose
+
+        add_connector(spec, world, task, inst.id, Pose(np.eye(3), PARKING + [j * 0.05, 1.0, 0]))
+    gripper.build(spec)
+
+    body_names = [*task.graph.part_by_id, *(i.id for i in connectors)]
+    for a, b in connection_pairs(task):
+        _weld(spec, f"weld/{a}/{b}", a, b)
+    for name in body_names:
+        _weld(spec, f"fixture/{name}", "world", name)
+        _weld(spec, f"grasp/{name}", gripper.flange_name, name)
+
+    # Helical slots: a child of the threaded part at the pilot hole's mouth, z out of the hole.
+    for inst in (i for i in connectors if i.type == "screw"):
+        a1 = task.graph.part_by_id[inst.attachment_1.part].attachment_by_id[inst.attachment_1.point]
+        pitch = task.graph.connector_by_id[inst.connector or ""].pitch or 1.0
+        slot = parked[inst.attachment_1.part].add_body(name=f"{inst.id}/slot", pos=list(a1.position),
+                                                       quat=quat(_frame_z(a1.normal)))
+        slot.mass, slot.inertia, slot.explicitinertial, slot.gravcomp = SLOT_MASS, [1e-7] * 3, True, 1.0
+        hinge = slot.add_joint(name=f"{inst.id}/slot_hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, -1],
+                               armature=SLOT_ARMATURE, frictionloss=THREAD_FRICTION)
+        hinge.limited = True
+        hinge.range = [-1e4, 0.0]  # the depth limit sits on the hinge: 0 = fully driven in
+        slot.add_joint(name=f"{inst.id}/slot_slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, -1],
+                       armature=SLOT_ARMATURE)
+        coupling = spec.add_equality(name=f"{inst.id}/thread", type=mujoco.mjtEq.mjEQ_JOINT,
+                                     name1=f"{inst.id}/slot_hinge", name2=f"{inst.id}/slot_slide")
+        data = np.zeros(mujoco.mjNEQDATA)
+        data[1] = 2 * np.pi / pitch  # hinge = (2 pi / pitch) * slide
+        coupling.data = data
+        coupling.solref, coupling.solimp = WELD_SOLREF, WELD_SOLIMP
+        _weld(spec, f"slot/{inst.id}", f"{inst.id}/slot", inst.id)
+
+    model = spec.compile()
+    index = _index(model, task, body_names, gripper)
+    return model, index
+
+
+def _index(model: mujoco.MjModel, task: Task, body_names: list[str], gripper: FloatingGripper) -> SceneIndex:
+    bodies = {n: model.body(n).id for n in body_names}
+    qadr = {n: int(model.jnt_qposadr[model.body_jntadr[bodies[n]]]) for n in body_names}
+    dadr = {n: int(model.jnt_dofadr[model.body_jntadr[bodies[n]]]) for n in body_names}
+    geoms = {}
+    collision_group = 3
+    for n, b in bodies.items():
+        ids = np.nonzero((model.geom_bodyid == b) & (model.geom_group == collision_group))[0]
+        geoms[n] = ids
+    sites = {model.site(i).name: i for i in range(model.nsite)}
+    pair_weld, fixture, grasp = {}, {}, {}
+    for i in range(model.neq):
+        name = model.eq(i).name
+        kind, _, rest = name.partition("/")
+        if kind == "weld":
+            a, b = rest.split("/")
+            pair_weld[frozenset((a, b))] = i
+        elif kind == "fixture":
+            fixture[rest] = i
+        elif kind == "grasp":
+            grasp[rest] = i
+    slots = {}
+    for e in task.graph.connections:
+        for inst in e.instances:
+            if inst.type != "screw":
+                continue
+            hinge, slide = model.joint(f"{inst.id}/slot_hinge"), model.joint(f"{inst.id}/slot_slide")
+            pitch = task.graph.connector_by_id[inst.connector or ""].pitch or 1.0
+            slots[inst.id] = Slot(model.body(f"{inst.id}/slot").id, int(hinge.qposadr[0]), int(hinge.dofadr[0]),
+                                  int(slide.qposadr[0]), int(slide.dofadr[0]), model.eq(f"slot/{inst.id}").id,
+                                  2 * np.pi / pitch)
+    welds = np.array(sorted([*pair_weld.values(), *fixture.values(), *grasp.values(),
+                             *(s.weld for s in slots.values())]), dtype=int)
+    gripper.bind(model)
+    return SceneIndex(bodies, qadr, dadr, geoms, sites, pair_weld, fixture, grasp, slots,
+                      model.geom("table").id, model.camera("track").id, welds)
