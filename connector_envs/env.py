@@ -13,7 +13,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .alignment import Pose, connector_poses, shortest_arc
-from .graph import AttachmentRef, Operation
+from .graph import Operation
 from .gripper import FloatingGripper, GripperConfig
 from .mechanics import (
     ENGAGE_ANGLE,
@@ -36,7 +36,7 @@ from .mechanics import (
     set_weld,
 )
 from .model import quat
-from .scene import PARKING, SceneIndex, build_model
+from .scene import PARKING, build_model
 from .task import TASKS, Task, load_task
 
 #: Per-step action limits: translation (m), roll / pitch (rad), yaw (rad; yaw < 0 tightens a screw).
@@ -45,6 +45,8 @@ MAX_TILT = 0.02
 MAX_YAW = 0.3
 OP_TYPES = ("mortise_tenon", "dowel", "screw")
 OBS_SIZE = 23
+#: Observation bounds (values are clipped to them): m, rad, N, N m, m/s, rad/s, flags.
+OBS_BOUND = np.array([5.0] * 3 + [np.pi] * 3 + [1000.0] * 6 + [50.0] * 6 + [1.0] * 5, dtype=np.float32)
 #: Step budgets per operation, at the default 20 Hz control.
 INSERTION_BUDGET = 150
 SCREW_BUDGET = 400
@@ -84,7 +86,7 @@ class AssemblyEnv(gym.Env):
     right-hand screw). Targets are clamped near the gripper's actual pose, so pushes stay bounded.
 
     ## Observation Space
-    ``Box(-inf, inf, (23,), float32)``:
+    ``Box(-bound, bound, (23,), float32)`` (values clipped to ``OBS_BOUND``):
 
     | index | meaning |
     |---|---|
@@ -126,36 +128,63 @@ class AssemblyEnv(gym.Env):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
 
-    def __init__(self, task: str | Task = "chair", operation: int | None = None, perturbation: float = 0.003,
-                 rotation_perturbation: float = 0.0, start_height: float = 0.02, timestep: float = 0.002,
-                 control_frequency: float = 20.0, insertion_budget: int = INSERTION_BUDGET,
-                 screw_budget: int = SCREW_BUDGET, success_rotation: float = SUCCESS_ROTATION,
-                 success_translation: float = SUCCESS_TRANSLATION, render_mode: str | None = None,
-                 width: int = 480, height: int = 360):
+    def __init__(
+        self,
+        task: str | Task = "chair",
+        operation: int | None = None,
+        perturbation: float = 0.003,
+        rotation_perturbation: float = 0.0,
+        start_height: float = 0.02,
+        timestep: float = 0.002,
+        control_frequency: float = 20.0,
+        insertion_budget: int = INSERTION_BUDGET,
+        screw_budget: int = SCREW_BUDGET,
+        success_rotation: float = SUCCESS_ROTATION,
+        success_translation: float = SUCCESS_TRANSLATION,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 360,
+    ):
         if isinstance(task, str) and task not in TASKS:
             raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)} (or a Task)")
         self.task = load_task(task) if isinstance(task, str) else task
         self._ops = self.task.graph.operations()
-        if operation is not None and (isinstance(operation, bool) or not isinstance(operation, int | np.integer)
-                                      or not 0 <= operation < len(self._ops)):
-            raise ValueError(f"operation must be None (full task) or an int in [0, {len(self._ops) - 1}], got {operation!r}")
-        for name, value in (("perturbation", perturbation), ("rotation_perturbation", rotation_perturbation),
-                            ("start_height", start_height)):
+        if operation is not None and (
+            isinstance(operation, bool)
+            or not isinstance(operation, int | np.integer)
+            or not 0 <= operation < len(self._ops)
+        ):
+            raise ValueError(
+                f"operation must be None (full task) or an int in [0, {len(self._ops) - 1}], got {operation!r}"
+            )
+        for name, value in (
+            ("perturbation", perturbation),
+            ("rotation_perturbation", rotation_perturbation),
+            ("start_height", start_height),
+        ):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-        for name, value in (("timestep", timestep), ("control_frequency", control_frequency),
-                            ("success_rotation", success_rotation), ("success_translation", success_translation)):
+        for name, value in (
+            ("timestep", timestep),
+            ("control_frequency", control_frequency),
+            ("success_rotation", success_rotation),
+            ("success_translation", success_translation),
+        ):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
         frame_skip = round(1.0 / (control_frequency * timestep))
         if frame_skip < 1 or abs(frame_skip * timestep * control_frequency - 1.0) > 1e-6:
-            raise ValueError(f"1 / control_frequency must be a whole number of timesteps; got {control_frequency} Hz "
-                             f"at {timestep} s")
+            raise ValueError(
+                f"1 / control_frequency must be a whole number of timesteps; got {control_frequency} Hz "
+                f"at {timestep} s"
+            )
         for name, value in (("insertion_budget", insertion_budget), ("screw_budget", screw_budget)):
             if not (isinstance(value, int) and value > 0):
                 raise ValueError(f"{name} must be a positive int, got {value!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
+            )
         self.operation = None if operation is None else int(operation)
         self.perturbation, self.rotation_perturbation = float(perturbation), float(rotation_perturbation)
         self.start_height = float(start_height)
@@ -165,7 +194,10 @@ class AssemblyEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": int(round(control_frequency))}
 
         heaviest = max(p.inertial.mass for p in self.task.parts.values())
-        self.gripper = FloatingGripper(GripperConfig(), held_mass=heaviest)
+        extent = float(np.ptp(np.array([p.pose.t for p in self.task.parts.values()]), axis=0).max())
+        self.gripper = FloatingGripper(
+            GripperConfig(), held_mass=heaviest, visual_scale=float(np.clip(extent / 0.4, 0.1, 1.0))
+        )
         self.model, self.index = build_model(self.task, self.gripper, timestep)
         self.data = mujoco.MjData(self.model)
         idx = self.index
@@ -174,8 +206,13 @@ class AssemblyEnv(gym.Env):
         self.model.geom_contype[idx.table], self.model.geom_conaffinity[idx.table] = TABLE_BITS
         self._design = self._design_poses()
         self._plans = [self._plan(op, insertion_budget, screw_budget) for op in self._ops]
+        catalogue = self.task.graph.connector_by_id
+        self._pitch = [
+            (catalogue[op.connector].pitch or 0.0) if op.stage == "fastening" and op.connector else 0.0
+            for op in self._ops
+        ]
         self.action_space = spaces.Box(-1.0, 1.0, (6,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), dtype=np.float32)
+        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
         self._scale = np.array([MAX_TRANSLATION] * 3 + [MAX_TILT, MAX_TILT, MAX_YAW])
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
@@ -191,7 +228,9 @@ class AssemblyEnv(gym.Env):
         g = self.task.graph
         if body in self.task.parts:
             c = self.task.parts[body].collision
-            pts = [c.boxes[:, :3] + np.array(s) * c.boxes[:, 3:] for s in itertools.product((-1, 1), repeat=3)]
+            pts = [
+                c.boxes[:, :3] + np.array(s) * c.boxes[:, 3:] for s in itertools.product((-1, 1), repeat=3)
+            ]
             pts += [c.cylinders[:, :3] + s * c.cylinders[:, 3:6] * c.cylinders[:, 7:8] for s in (-1, 1)]
             pts += list(c.convex)
             return np.concatenate([np.reshape(p, (-1, 3)) for p in pts if np.size(p)])
@@ -210,18 +249,32 @@ class AssemblyEnv(gym.Env):
         normal = design[fixed_ref.part].rotate(n)
         R = shortest_arc(normal, [0.0, 0.0, 1.0])
         target = R @ design[fixed_ref.part].apply(x)
-        lowest = min(float((self._points(b) @ (R @ design[b].R).T + R @ design[b].t)[:, 2].min()) for b in op.fixed)
+        lowest = min(
+            float((self._points(b) @ (R @ design[b].R).T + R @ design[b].t)[:, 2].min()) for b in op.fixed
+        )
         frame = Pose(R, np.array([-target[0], -target[1], -lowest]))
         screw = op.instances[0] if op.stage == "fastening" else None
         tip, lift = 0.0, self.start_height
         if screw is not None:
             inst = g.instance_by_id[screw]
             length = g.connector_by_id[inst.connector or ""].length
-            clamp = g.part_by_id[inst.attachment_2.part].attachment_by_id[inst.attachment_2.point].depth or 0.0
+            clamp = (
+                g.part_by_id[inst.attachment_2.part].attachment_by_id[inst.attachment_2.point].depth or 0.0
+            )
             tip, lift = length - clamp, length + self.start_height
         pairs = [(self.index.sites[str(a)], self.index.sites[str(b)]) for a, b in op.pairs]
-        return _OpPlan(op, held_ref.part, reference, pairs, frame, lift,
-                       screw_budget if screw else insertion_budget, held_ref.part in g.instance_by_id, screw, tip)
+        return _OpPlan(
+            op,
+            held_ref.part,
+            reference,
+            pairs,
+            frame,
+            lift,
+            screw_budget if screw else insertion_budget,
+            held_ref.part in g.instance_by_id,
+            screw,
+            tip,
+        )
 
     # ---- episode -------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -241,10 +294,18 @@ class AssemblyEnv(gym.Env):
         """Connection welds an operation creates when its connections are fastened."""
         g = self.task.graph
         pairs = {frozenset((a.part, b.part)) for a, b in op.pairs}
+        for a, b in op.pairs:
+            if op.stage == "insertion" and a.part in g.instance_by_id:  # onto a dowel: part to part too
+                inst = g.instance_by_id[a.part]
+                host = inst.attachment_1.part if inst.attachment_2.part == b.part else inst.attachment_2.part
+                pairs.add(frozenset((host, b.part)))
         if op.stage == "fastening":
             inst = g.instance_by_id[op.instances[0]]
-            pairs.add(frozenset((inst.id, inst.attachment_2.part)))
-        return [self.index.pair_weld[p] for p in pairs]
+            pairs |= {
+                frozenset((inst.id, inst.attachment_2.part)),
+                frozenset((inst.attachment_1.part, inst.attachment_2.part)),
+            }
+        return [self.index.pair_weld[p] for p in sorted(pairs, key=sorted)]
 
     def _fasten_earlier(self, k: int) -> None:
         """Single-operation episodes: everything before operation ``k`` is fastened exactly as designed."""
@@ -297,7 +358,11 @@ class AssemblyEnv(gym.Env):
         # Held component: lifted above its aligned pose, plus the hidden offset in the gripper.
         rng = self.np_random
         offset = rng.uniform(-self.perturbation, self.perturbation, 3) if self.perturbation else np.zeros(3)
-        spin = rng.uniform(-self.rotation_perturbation, self.rotation_perturbation) if self.rotation_perturbation else 0.0
+        spin = (
+            rng.uniform(-self.rotation_perturbation, self.rotation_perturbation)
+            if self.rotation_perturbation
+            else 0.0
+        )
         lift = Pose(np.eye(3), np.array([0.0, 0.0, plan.lift]))
         nominal = lift.compose(W.compose(design[plan.grasp]))
         held_x, _ = self.task.graph.attachment(op.pairs[0][1])
@@ -306,7 +371,9 @@ class AssemblyEnv(gym.Env):
         wiggle = Pose(np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]), np.zeros(3))
         about = Pose(np.eye(3), flange_at).compose(wiggle).compose(Pose(np.eye(3), -flange_at))
         true_grasp = Pose(np.eye(3), offset).compose(about).compose(nominal)
-        move_held = true_grasp.compose((W.compose(design[plan.grasp]) if fresh else actual[plan.grasp]).inverse())
+        move_held = true_grasp.compose(
+            (W.compose(design[plan.grasp]) if fresh else actual[plan.grasp]).inverse()
+        )
         for b in op.held:
             self._set_body(b, move_held.compose(W.compose(design[b]) if fresh else actual[b]))
         # Everything else waits in the parking lot, welded where it stands.
@@ -322,8 +389,11 @@ class AssemblyEnv(gym.Env):
         for b in [*op.fixed, *others]:
             set_weld(model, data, idx.fixture[b])
         set_weld(model, data, idx.grasp[plan.grasp])
-        for b, bits in [*((b, FIXED_BITS) for b in op.fixed), *((b, HELD_BITS) for b in op.held),
-                        *((b, PARKED_BITS) for b in others)]:
+        for b, bits in [
+            *((b, FIXED_BITS) for b in op.fixed),
+            *((b, HELD_BITS) for b in op.held),
+            *((b, PARKED_BITS) for b in others),
+        ]:
             model.geom_contype[idx.geoms[b]], model.geom_conaffinity[idx.geoms[b]] = bits
         mujoco.mj_forward(model, data)
         self._flange_start = self.gripper.flange_pose(data).R.copy()
@@ -349,9 +419,13 @@ class AssemblyEnv(gym.Env):
         warnings_before = sum(w.number for w in self.data.warning)
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
         self._op_steps += 1
-        if sum(w.number for w in self.data.warning) > warnings_before or not np.all(np.isfinite(self.data.qpos)):
+        if sum(w.number for w in self.data.warning) > warnings_before or not np.all(
+            np.isfinite(self.data.qpos)
+        ):
             self._unstable = True
-            info = self._info({"dist": 0.0, "rotation": 0.0, "progress": 0.0, "fastened": 0.0, "success": 0.0})
+            info = self._info(
+                {"dist": 0.0, "rotation": 0.0, "progress": 0.0, "fastened": 0.0, "success": 0.0}
+            )
             return np.zeros(OBS_SIZE, dtype=np.float32), 0.0, False, True, info
         fastened_now = self._update_connections(plan)
         done = all(s == State.FASTENED for s in self._states[self._k].values())
@@ -394,8 +468,12 @@ class AssemblyEnv(gym.Env):
         now = data.xpos[self.index.bodies[plan.grasp]].copy()
         settled = float(np.linalg.norm(now - self._last_held)) < SETTLED_MOTION
         self._last_held = now
-        seated = (all(abs(a) < SEAT_AXIAL and lat < SEAT_LATERAL and ang < SEAT_ANGLE for a, lat, ang in errors)
-                  and trans < SEAT_TRANSLATION and rot < SEAT_ANGLE and settled)
+        seated = (
+            all(abs(a) < SEAT_AXIAL and lat < SEAT_LATERAL and ang < SEAT_ANGLE for a, lat, ang in errors)
+            and trans < SEAT_TRANSLATION
+            and rot < SEAT_ANGLE
+            and settled
+        )
         for i, (a, lat, _) in zip(op.instances, errors, strict=False):
             states[i] = State.SEATED if seated else (State.ENGAGED if a < 0.01 and lat < 1e-3 else State.FREE)
         self._seated_steps = self._seated_steps + 1 if seated else 0
@@ -418,7 +496,9 @@ class AssemblyEnv(gym.Env):
                 self._engage(plan, max(axial, 0.0))
             return False
         theta = data.qpos[slot.hinge_qadr]
-        self._progress = float(np.clip(1.0 - theta / self._screw_start, 0.0, 1.0)) if self._screw_start else 1.0
+        self._progress = (
+            float(np.clip(1.0 - theta / self._screw_start, 0.0, 1.0)) if self._screw_start else 1.0
+        )
         if theta < -FASTEN_TOLERANCE:
             return False
         release(data, [slot.weld])
@@ -484,9 +564,17 @@ class AssemblyEnv(gym.Env):
         onehot = np.zeros(3)
         onehot[OP_TYPES.index(plan.op.type)] = 1.0
         engaged = float(plan.screw is not None and self._states[self._k][plan.screw] >= State.ENGAGED)
-        obs = np.concatenate([flange.t - target, rotvec, self.gripper.wrench(self.data), self.gripper.velocity(self.data),
-                              onehot, [self._progress, engaged]])
-        return obs.astype(np.float32)
+        obs = np.concatenate(
+            [
+                flange.t - target,
+                rotvec,
+                self.gripper.wrench(self.data),
+                self.gripper.velocity(self.data),
+                onehot,
+                [self._progress, engaged],
+            ]
+        )
+        return np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
 
     def _info(self, terms: dict[str, float]) -> dict[str, Any]:
         plan = self._plans[self._k]
@@ -498,10 +586,12 @@ class AssemblyEnv(gym.Env):
             "rotation_error": rot_err,
             "translation_error": trans_err,
             "connections": {i: s.name.lower() for i, s in self._states[self._k].items()},
-            "held_attachment_error": self.data.site_xpos[plan.pairs[0][1]] - self.data.site_xpos[plan.pairs[0][0]],
+            "held_attachment_error": self.data.site_xpos[plan.pairs[0][1]]
+            - self.data.site_xpos[plan.pairs[0][0]],
             "held_rotation_error": self._rotation_error_vector(plan),
             "operation_success": dict(self._op_success),
             "screw_progress": self._progress,
+            "screw_pitch": self._pitch[self._k],
             "hidden_offset": self._offset.copy(),
             "sim_unstable": self._unstable,
             "reward_terms": terms,
@@ -522,9 +612,9 @@ class AssemblyEnv(gym.Env):
             return self._renderer.render().copy()
         if self.render_mode == "human":
             if self._viewer is None:
-                import mujoco.viewer
+                from mujoco import viewer
 
-                self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+                self._viewer = viewer.launch_passive(self.model, self.data)
             self._viewer.sync()
         return None
 

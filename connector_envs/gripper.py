@@ -43,9 +43,12 @@ class FloatingGripper:
 
     prefix = "gripper"
 
-    def __init__(self, config: GripperConfig | None = None, held_mass: float = 1.0):
+    def __init__(
+        self, config: GripperConfig | None = None, held_mass: float = 1.0, visual_scale: float = 1.0
+    ):
         self.config = config or GripperConfig()
         self.held_mass = held_mass  # for the servo damping: the heaviest thing it carries
+        self.visual_scale = visual_scale  # fingers drawn to the size of the parts
         self._ids: dict[str, np.ndarray] | None = None
 
     # ---- model building ----------------------------------------------------------------------------
@@ -69,8 +72,11 @@ class FloatingGripper:
             kp = c.kp_rotation if rot else c.kp_translation
             inertia = (c.link_inertia + self.held_mass * 0.1**2) if rot else self.held_mass + 6 * c.link_mass
             kv = 2.0 * c.damping_ratio * np.sqrt(kp * inertia)
-            act = spec.add_actuator(name=f"{self.prefix}/{name}", trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                                    target=f"{self.prefix}/{name}")
+            act = spec.add_actuator(
+                name=f"{self.prefix}/{name}",
+                trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                target=f"{self.prefix}/{name}",
+            )
             act.set_to_position(kp=kp, kv=kv)
             act.forcelimited = True
             limit = c.torque_limit if rot else c.force_limit
@@ -78,16 +84,34 @@ class FloatingGripper:
             parent = body
         flange = parent  # the yaw link is the flange
         flange.add_site(name=f"{self.prefix}/ft", size=[0.004, 0, 0], rgba=(0.2, 0.2, 0.2, 1), group=5)
-        visual = spec.find_default("visual")
+        visual, k = spec.find_default("visual"), self.visual_scale
         for dx in (-1, 1):
-            flange.add_geom(default=visual, type=mujoco.mjtGeom.mjGEOM_BOX, pos=[dx * 0.012, 0, 0.03],
-                            size=[0.003, 0.008, 0.02], rgba=(0.25, 0.25, 0.3, 0.6))
-        flange.add_geom(default=visual, type=mujoco.mjtGeom.mjGEOM_CYLINDER, pos=[0, 0, 0.06],
-                        size=[0.015, 0.01, 0], rgba=(0.25, 0.25, 0.3, 0.6))
-        spec.add_sensor(name=f"{self.prefix}/force", type=mujoco.mjtSensor.mjSENS_FORCE,
-                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=f"{self.prefix}/ft")
-        spec.add_sensor(name=f"{self.prefix}/torque", type=mujoco.mjtSensor.mjSENS_TORQUE,
-                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=f"{self.prefix}/ft")
+            flange.add_geom(
+                default=visual,
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                pos=[dx * 0.012 * k, 0, 0.03 * k],
+                size=[0.003 * k, 0.008 * k, 0.02 * k],
+                rgba=(0.25, 0.25, 0.3, 0.5),
+            )
+        flange.add_geom(
+            default=visual,
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            pos=[0, 0, 0.06 * k],
+            size=[0.015 * k, 0.01 * k, 0],
+            rgba=(0.25, 0.25, 0.3, 0.5),
+        )
+        spec.add_sensor(
+            name=f"{self.prefix}/force",
+            type=mujoco.mjtSensor.mjSENS_FORCE,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=f"{self.prefix}/ft",
+        )
+        spec.add_sensor(
+            name=f"{self.prefix}/torque",
+            type=mujoco.mjtSensor.mjSENS_TORQUE,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=f"{self.prefix}/ft",
+        )
         return flange
 
     @property
@@ -139,8 +163,9 @@ class FloatingGripper:
 
     def wrench(self, data: mujoco.MjData) -> np.ndarray:
         """Force (N) and torque (N m) the flange feels, in the flange frame."""
-        return np.concatenate([data.sensordata[self._force : self._force + 3],
-                               data.sensordata[self._torque : self._torque + 3]])
+        return np.concatenate(
+            [data.sensordata[self._force : self._force + 3], data.sensordata[self._torque : self._torque + 3]]
+        )
 
     def velocity(self, data: mujoco.MjData) -> np.ndarray:
         """Joint velocities: linear (m/s, world axes) then roll, pitch, yaw rates (rad/s)."""

@@ -70,8 +70,9 @@ def pair_error(data: mujoco.MjData, fixed_site: int, held_site: int) -> tuple[fl
     return axial, lateral, angle
 
 
-def set_weld(model: mujoco.MjModel, data: mujoco.MjData, eq: int, pose1: Pose | None = None,
-             pose2: Pose | None = None) -> None:
+def set_weld(
+    model: mujoco.MjModel, data: mujoco.MjData, eq: int, pose1: Pose | None = None, pose2: Pose | None = None
+) -> None:
     """Activate weld ``eq`` so that it holds body2 at the given relative pose to body1 (default: the pose
     the two bodies have now)."""
     b1, b2 = model.eq_obj1id[eq], model.eq_obj2id[eq]

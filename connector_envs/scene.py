@@ -60,8 +60,9 @@ class SceneIndex:
 
 
 def _weld(spec: mujoco.MjSpec, name: str, body1: str, body2: str) -> None:
-    eq = spec.add_equality(name=name, type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
-                           name1=body1, name2=body2)
+    eq = spec.add_equality(
+        name=name, type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY, name1=body1, name2=body2
+    )
     eq.active = False
     data = np.zeros(mujoco.mjNEQDATA)
     data[6] = 1.0  # identity quaternion
@@ -72,39 +73,72 @@ def _weld(spec: mujoco.MjSpec, name: str, body1: str, body2: str) -> None:
 
 
 def connection_pairs(task: Task) -> list[tuple[str, str]]:
-    """Body pairs a connection can weld: part-part for mortise-tenon, connector-part for dowels and screws."""
+    """Body pairs a connection can weld: the two parts, and for dowels and screws the connector to each
+    part. Parts joined by a connector are also welded to each other directly: a chain of welds through a
+    1.5 g dowel would be as soft as the dowel is light."""
     pairs: list[tuple[str, str]] = []
     for edge in task.graph.connections:
         for inst in edge.instances:
             a, b = inst.attachment_1.part, inst.attachment_2.part
-            new = [(a, b)] if inst.type == "mortise_tenon" else [(inst.id, a), (inst.id, b)]
+            new = [(a, b)] if inst.type == "mortise_tenon" else [(a, b), (inst.id, a), (inst.id, b)]
             pairs += [p for p in new if frozenset(p) not in {frozenset(q) for q in pairs}]
     return pairs
 
 
-def build_model(task: Task, gripper: FloatingGripper, timestep: float = 0.002) -> tuple[mujoco.MjModel, SceneIndex]:
+def build_model(
+    task: Task, gripper: FloatingGripper, timestep: float = 0.002
+) -> tuple[mujoco.MjModel, SceneIndex]:
     """Compile the task's simulation model and index it."""
     spec = new_spec(task.name, timestep)
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST  # stiff servos and welds
     spec.visual.global_.offwidth, spec.visual.global_.offheight = 640, 480
     world = spec.worldbody
-    world.add_light(name="key", pos=[0.5, -0.8, 1.5], dir=[-0.3, 0.5, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-    world.add_light(name="fill", pos=[-0.8, 0.5, 1.0], dir=[0.5, -0.3, -0.6],
-                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.3, 0.3, 0.3])
-    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-                     rgb1=[0.85, 0.9, 0.97], rgb2=[0.55, 0.62, 0.72], width=64, height=64)
+    world.add_light(
+        name="key", pos=[0.5, -0.8, 1.5], dir=[-0.3, 0.5, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    )
+    world.add_light(
+        name="fill",
+        pos=[-0.8, 0.5, 1.0],
+        dir=[0.5, -0.3, -0.6],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.3, 0.3, 0.3],
+    )
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.85, 0.9, 0.97],
+        rgb2=[0.55, 0.62, 0.72],
+        width=64,
+        height=64,
+    )
     collision = spec.find_default("collision")
-    world.add_geom(default=collision, name="table", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[0, 0, -TABLE_HALF[2]],
-                   size=list(TABLE_HALF), rgba=(0.55, 0.45, 0.35, 1.0), group=1)
+    world.add_geom(
+        default=collision,
+        name="table",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[0, 0, -TABLE_HALF[2]],
+        size=list(TABLE_HALF),
+        rgba=(0.55, 0.45, 0.35, 1.0),
+        group=1,
+    )
     extent = max(float(np.ptp(np.array([p.pose.t for p in task.parts.values()]), axis=0).max()), 0.05)
-    world.add_camera(name="track", pos=[1.2 * extent + 0.1, -1.2 * extent - 0.1, 0.9 * extent + 0.1],
-                     mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODY, targetbody=gripper.flange_name)
+    world.add_camera(
+        name="track",
+        pos=[1.2 * extent + 0.1, -1.2 * extent - 0.1, 0.9 * extent + 0.1],
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODY,
+        targetbody=gripper.flange_name,
+    )
 
     parked = {}
     for i, pid in enumerate(task.graph.part_by_id):
         pose = task.parts[pid].pose
-        parked[pid] = add_part(spec, world, task.graph, task.parts[pid], pose.__class__(pose.R, PARKING + [i, 0, 0]))
-    connectors = [inst for e in task.graph.connections for inst in e.instances if inst.type != "mortise_tenon"]
+        parked[pid] = add_part(
+            spec, world, task.graph, task.parts[pid], pose.__class__(pose.R, PARKING + [i, 0, 0])
+        )
+    connectors = [
+        inst for e in task.graph.connections for inst in e.instances if inst.type != "mortise_tenon"
+    ]
     for j, inst in enumerate(connectors):
         from .alignment import Pose
 
@@ -122,17 +156,31 @@ def build_model(task: Task, gripper: FloatingGripper, timestep: float = 0.002) -
     for inst in (i for i in connectors if i.type == "screw"):
         a1 = task.graph.part_by_id[inst.attachment_1.part].attachment_by_id[inst.attachment_1.point]
         pitch = task.graph.connector_by_id[inst.connector or ""].pitch or 1.0
-        slot = parked[inst.attachment_1.part].add_body(name=f"{inst.id}/slot", pos=list(a1.position),
-                                                       quat=quat(_frame_z(a1.normal)))
+        slot = parked[inst.attachment_1.part].add_body(
+            name=f"{inst.id}/slot", pos=list(a1.position), quat=quat(_frame_z(a1.normal))
+        )
         slot.mass, slot.inertia, slot.explicitinertial, slot.gravcomp = SLOT_MASS, [1e-7] * 3, True, 1.0
-        hinge = slot.add_joint(name=f"{inst.id}/slot_hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, -1],
-                               armature=SLOT_ARMATURE, frictionloss=THREAD_FRICTION)
+        hinge = slot.add_joint(
+            name=f"{inst.id}/slot_hinge",
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=[0, 0, -1],
+            armature=SLOT_ARMATURE,
+            frictionloss=THREAD_FRICTION,
+        )
         hinge.limited = True
         hinge.range = [-1e4, 0.0]  # the depth limit sits on the hinge: 0 = fully driven in
-        slot.add_joint(name=f"{inst.id}/slot_slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, -1],
-                       armature=SLOT_ARMATURE)
-        coupling = spec.add_equality(name=f"{inst.id}/thread", type=mujoco.mjtEq.mjEQ_JOINT,
-                                     name1=f"{inst.id}/slot_hinge", name2=f"{inst.id}/slot_slide")
+        slot.add_joint(
+            name=f"{inst.id}/slot_slide",
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=[0, 0, -1],
+            armature=SLOT_ARMATURE,
+        )
+        coupling = spec.add_equality(
+            name=f"{inst.id}/thread",
+            type=mujoco.mjtEq.mjEQ_JOINT,
+            name1=f"{inst.id}/slot_hinge",
+            name2=f"{inst.id}/slot_slide",
+        )
         data = np.zeros(mujoco.mjNEQDATA)
         data[1] = 2 * np.pi / pitch  # hinge = (2 pi / pitch) * slide
         coupling.data = data
@@ -172,11 +220,31 @@ def _index(model: mujoco.MjModel, task: Task, body_names: list[str], gripper: Fl
                 continue
             hinge, slide = model.joint(f"{inst.id}/slot_hinge"), model.joint(f"{inst.id}/slot_slide")
             pitch = task.graph.connector_by_id[inst.connector or ""].pitch or 1.0
-            slots[inst.id] = Slot(model.body(f"{inst.id}/slot").id, int(hinge.qposadr[0]), int(hinge.dofadr[0]),
-                                  int(slide.qposadr[0]), int(slide.dofadr[0]), model.eq(f"slot/{inst.id}").id,
-                                  2 * np.pi / pitch)
-    welds = np.array(sorted([*pair_weld.values(), *fixture.values(), *grasp.values(),
-                             *(s.weld for s in slots.values())]), dtype=int)
+            slots[inst.id] = Slot(
+                model.body(f"{inst.id}/slot").id,
+                int(hinge.qposadr[0]),
+                int(hinge.dofadr[0]),
+                int(slide.qposadr[0]),
+                int(slide.dofadr[0]),
+                model.eq(f"slot/{inst.id}").id,
+                2 * np.pi / pitch,
+            )
+    welds = np.array(
+        sorted([*pair_weld.values(), *fixture.values(), *grasp.values(), *(s.weld for s in slots.values())]),
+        dtype=int,
+    )
     gripper.bind(model)
-    return SceneIndex(bodies, qadr, dadr, geoms, sites, pair_weld, fixture, grasp, slots,
-                      model.geom("table").id, model.camera("track").id, welds)
+    return SceneIndex(
+        bodies,
+        qadr,
+        dadr,
+        geoms,
+        sites,
+        pair_weld,
+        fixture,
+        grasp,
+        slots,
+        model.geom("table").id,
+        model.camera("track").id,
+        welds,
+    )

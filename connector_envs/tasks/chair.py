@@ -21,6 +21,7 @@ PARAMETERS = {
     "rail": {"depth": 0.03, "height": 0.04, "z": 0.40},
     "backrest": {"thickness": 0.02, "height": 0.14, "z": 0.72},
     "seat_thickness": 0.02,
+    "seat_gap": 0.001,  # per side, between the seat and the legs it is lowered between
     "dowel_offsets": {"rail": (-0.01, 0.01), "backrest": (-0.04, 0.04)},
     "rail_screw_x": (-0.15, 0.0, 0.15),
     "peg": {"x": -0.10, "diameter": 0.008, "length": 0.010},
@@ -57,7 +58,8 @@ def build() -> TaskDefinition:
     b.part("front_rail", "Rail", rail_box, (0.0, -ly, rail["z"]))
     b.part("back_rail", "Rail", rail_box, (0.0, ly, rail["z"]))
     seat_z = rail["z"] + rail["height"] / 2 + p["seat_thickness"] / 2
-    b.part("seat", "Seat", [Box((0.0, 0.0, 0.0), (w, 2 * ly + leg, p["seat_thickness"]))], (0.0, 0.0, seat_z))
+    seat = Box((0.0, 0.0, 0.0), (w - 2 * p["seat_gap"], 2 * ly + leg, p["seat_thickness"]))
+    b.part("seat", "Seat", [seat], (0.0, 0.0, seat_z))
 
     b.assembly("chair", "Chair", ["frame", "seat"])
     b.assembly(

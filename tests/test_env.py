@@ -1,0 +1,314 @@
+"""The simulation: Gymnasium API, determinism, weld and screw mechanics, honest difficulty, bad input."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import connector_envs
+from connector_envs.env import AssemblyEnv
+from connector_envs.mechanics import State, body_pose
+from connector_envs.policies import BelievedTargetPolicy, OraclePolicy, run_operation
+from connector_envs.task import TASKS, load_task
+
+IDS = list(connector_envs.ENV_IDS)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("operation", [None, 0], ids=["full", "op0"])
+def test_gymnasium_and_sb3_checkers_pass_without_warnings(env_id, operation):
+    env = gym.make(env_id, operation=operation)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=True)  # "human" needs a display; rgb_array is tested below
+        sb3_check_env(env.unwrapped)
+
+
+def test_registered_step_limits_match_the_graphs():
+    for env_id, (task, steps) in connector_envs.ENV_IDS.items():
+        ops = load_task(task).graph.operations()
+        assert steps == sum(400 if o.type == "screw" else 150 for o in ops)
+        assert gym.spec(env_id).max_episode_steps == steps
+
+
+def test_rgb_array_render():
+    env = gym.make("Connector/Plane-v0", render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    img = env.render()
+    assert img.shape == (120, 160, 3) and img.dtype == np.uint8 and img.std() > 5
+    env.close()
+
+
+def test_same_seed_same_rollout():
+    def rollout():
+        env = AssemblyEnv("chair", operation=3)
+        env.action_space.seed(7)
+        obs, _ = env.reset(seed=11)
+        out = [obs]
+        for _ in range(50):
+            obs, *_ = env.step(env.action_space.sample())
+            out.append(obs)
+        return np.array(out)
+
+    np.testing.assert_array_equal(rollout(), rollout())
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_random_actions_raise_no_mujoco_warning(task):
+    env = AssemblyEnv(task)  # full task, 2 s of random actions
+    env.action_space.seed(0)
+    env.reset(seed=0)
+    for _ in range(40):
+        _, _, _, truncated, info = env.step(env.action_space.sample())
+        assert not info["sim_unstable"]
+    assert all(w.number == 0 for w in env.data.warning)
+
+
+# ---- welds hold --------------------------------------------------------------------------------------
+
+
+def _load_test(env, body, partner, force, torque, seconds=1.0):
+    """Free ``body`` from its fixture, push it with a constant wrench; return its largest displacement (m)
+    relative to ``partner`` and its largest rotation (rad)."""
+    idx, m, d = env.index, env.model, env.data
+    d.eq_active[idx.fixture[body]] = 0
+    d.eq_active[idx.grasp[env._plans[env._k].grasp]] = 0
+    mujoco.mj_forward(m, d)
+    b, p = idx.bodies[body], idx.bodies[partner]
+    rel0 = body_pose(d, p).inverse().compose(body_pose(d, b))
+    d.xfrc_applied[b, :3], d.xfrc_applied[b, 3:] = force, torque
+    worst_t = worst_r = 0.0
+    for _ in range(int(seconds / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+        rel = body_pose(d, p).inverse().compose(body_pose(d, b))
+        worst_t = max(worst_t, float(np.linalg.norm(rel.t - rel0.t)))
+        worst_r = max(worst_r, float(np.arccos(np.clip((np.trace(rel.R @ rel0.R.T) - 1) / 2, -1, 1))))
+    return worst_t, worst_r
+
+
+# (task, loaded body, partner, bodies also freed from their fixture, connection welds switched off)
+LOAD_CASES = {
+    "mortise-tenon": (
+        "shoe_shelf",
+        "side_left",
+        "shelf_bottom",
+        ["shelf_top", "sc1", "sc2", "sc3", "sc4"],
+        [
+            ("shelf_top", "side_left"),
+            ("sc1", "side_left"),
+            ("sc2", "side_left"),
+            ("sc3", "side_left"),
+            ("sc4", "side_left"),
+        ],
+    ),
+    "dowel": (
+        "chair",
+        "backrest",
+        "side_frame_left",
+        ["dw1", "dw2", "dw7", "dw8", "side_frame_right"],
+        [("dw7", "backrest"), ("dw8", "backrest"), ("backrest", "side_frame_right")],
+    ),
+    "screw": (
+        "shoe_shelf",
+        "shelf_bottom",
+        "side_left",
+        ["sc1", "sc2", "side_right", "sc5", "sc6"],
+        [("shelf_bottom", "side_right"), ("sc5", "shelf_bottom"), ("sc6", "shelf_bottom")],
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(LOAD_CASES))
+def test_fastened_joint_holds_under_20N_and_1Nm(case):
+    task, body, partner, freed, cut = LOAD_CASES[case]
+    env = AssemblyEnv(task, operation=len(load_task(task).graph.operations()) - 1)  # all else fastened
+    env.reset(seed=0)
+    for b in freed:
+        env.data.eq_active[env.index.fixture[b]] = 0
+    for pair in cut:
+        env.data.eq_active[env.index.pair_weld[frozenset(pair)]] = 0
+    axis = env.data.xmat[env.index.bodies[body]].reshape(3, 3)[:, 0]
+    moved, turned = _load_test(env, body, partner, force=20.0 * axis, torque=1.0 * axis)
+    assert moved < 0.2e-3, f"moved {moved * 1000:.3f} mm"
+    assert turned < 0.002
+
+
+def test_weld_formed_by_the_mechanics_holds():
+    env = AssemblyEnv("shoe_shelf", operation=0)  # a side panel onto a shelf's tenons, welded when seated
+    info = run_operation(env, OraclePolicy(), seed=3)
+    assert info["is_success"] and info["connections"] == {"mt1": "fastened", "mt2": "fastened"}
+    moved, _ = _load_test(
+        env, "side_left", "shelf_bottom", force=np.array([0.0, 0.0, 20.0]), torque=np.array([0.0, 0.0, 1.0])
+    )
+    assert moved < 0.2e-3
+
+
+# ---- screws -----------------------------------------------------------------------------------------
+
+
+def _engage(env, seed=0):
+    policy = OraclePolicy()
+    obs, info = env.reset(seed=seed)
+    for _ in range(200):
+        if obs[22] > 0.5:
+            return obs, info
+        obs, _, _, _, info = env.step(policy.act(obs, info))
+    raise AssertionError("the screw never engaged")
+
+
+def test_screw_pushed_without_turning_does_not_advance():
+    env = AssemblyEnv("shoe_shelf", operation=1)
+    _engage(env)
+    slot = env.index.slots["sc1"]
+    start = env.data.qpos[slot.slide_qadr]
+    screw = env.index.bodies["sc1"]
+    z0 = env.data.xpos[screw, 2]
+    for _ in range(100):  # 5 s of full downward push, no yaw
+        obs, _, _, _, info = env.step(np.array([0, 0, -1.0, 0, 0, 0]))
+        assert info["connections"]["sc1"] == "engaged"
+    assert abs(env.data.qpos[slot.slide_qadr] - start) < 0.02e-3
+    assert z0 - env.data.xpos[screw, 2] < 0.05e-3
+    assert info["screw_progress"] < 0.002
+
+
+@pytest.mark.parametrize("turns", [1, 3])
+def test_screw_advances_one_pitch_per_turn(turns):
+    env = AssemblyEnv("shoe_shelf", operation=1)
+    _engage(env)
+    pitch = 0.0018
+    screw = env.index.bodies["sc1"]
+    z0 = env.data.xpos[screw, 2]
+    steps = 60 * turns
+    yaw = -(2 * np.pi * turns / steps) / 0.3
+    for _ in range(steps):
+        descend = -(0.3 * abs(yaw) * pitch / (2 * np.pi)) / 0.002 - 0.1
+        env.step(np.array([0, 0, descend, 0, 0, yaw]))
+    for _ in range(5):
+        env.step(np.array([0, 0, -0.1, 0, 0, 0]))
+    advance = z0 - env.data.xpos[screw, 2]
+    assert advance == pytest.approx(turns * pitch, rel=0.05)
+
+
+# ---- the task measures search ----------------------------------------------------------------------
+
+
+def _success_rate(task, policy, seeds, **env_kwargs):
+    results = []
+    for k in range(len(load_task(task).graph.operations())):
+        env = AssemblyEnv(task, operation=k, **env_kwargs)
+        for seed in seeds:
+            info = run_operation(env, policy, seed)
+            results.append(info["is_success"])
+            if info["is_success"]:  # mated sites coincide once fastened
+                assert np.linalg.norm(info["held_attachment_error"]) < 0.2e-3
+    return float(np.mean(results))
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_oracle_completes_every_operation(task):
+    assert _success_rate(task, OraclePolicy(), seeds=range(2)) >= 0.95
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", TASKS)
+def test_oracle_completes_every_operation_20_seeds(task):
+    assert _success_rate(task, OraclePolicy(), seeds=range(20)) >= 0.95
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_straight_to_the_believed_target_fails_on_most_operations(task):
+    # Short budgets: the oracle needs at most ~100 steps; a policy that does not search fails either way.
+    rate = _success_rate(task, BelievedTargetPolicy(), seeds=range(2), insertion_budget=60, screw_budget=120)
+    assert rate < 0.25
+
+
+def test_full_task_walks_through_every_operation_with_the_oracle():
+    env = AssemblyEnv("lego_figure")
+    policy = OraclePolicy()
+    obs, info = env.reset(seed=0)
+    seen = set()
+    for _ in range(2000):
+        seen.add(info["operation"])
+        obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
+        if terminated or truncated:
+            break
+    assert terminated and not truncated
+    assert seen == set(range(8))
+    assert all(info["operation_success"].values()) and len(info["operation_success"]) == 8
+
+
+@pytest.mark.parametrize(
+    "vector", [gym.vector.SyncVectorEnv, gym.vector.AsyncVectorEnv], ids=["sync", "async"]
+)
+def test_connections_form_in_every_copy_of_a_vector_env(vector):
+    envs = vector([lambda: AssemblyEnv("plane", operation=0) for _ in range(2)])
+    policy = OraclePolicy()
+    obs, info = envs.reset(seed=[5, 6])
+    fastened = np.zeros(2, dtype=bool)
+    for _ in range(100):
+        actions = np.stack(
+            [
+                policy.act(
+                    obs[i],
+                    {k: info[k][i] for k in ("held_attachment_error", "held_rotation_error", "screw_pitch")},
+                )
+                for i in range(2)
+            ]
+        )
+        obs, _, terminated, truncated, info = envs.step(actions)
+        fastened |= terminated & info.get("is_success", np.zeros(2, dtype=bool))
+        if fastened.all():
+            break
+    envs.close()
+    assert fastened.all()
+
+
+# ---- bad input ---------------------------------------------------------------------------------------
+
+
+def test_bad_arguments_name_the_valid_choices():
+    with pytest.raises(ValueError, match=r"\[0, 11\]"):
+        AssemblyEnv("plane", operation=12)
+    with pytest.raises(ValueError, match="chair"):
+        AssemblyEnv("table")
+    with pytest.raises(ValueError, match="perturbation"):
+        AssemblyEnv("plane", perturbation=-0.001)
+    with pytest.raises(ValueError, match="rgb_array"):
+        AssemblyEnv("plane", render_mode="video")
+    with pytest.raises(ValueError, match="whole number"):
+        AssemblyEnv("plane", control_frequency=33.0)
+
+
+def test_nan_action_raises():
+    env = AssemblyEnv("plane", operation=0)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan, 0, 0, 0, 0, 0]))
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(5))
+
+
+def test_unstable_simulation_truncates_and_reset_recovers():
+    env = AssemblyEnv("plane", operation=0)
+    env.reset(seed=0)
+    env.data.qvel[env.index.dadr["spinner"]] = np.nan
+    _, _, terminated, truncated, info = env.step(np.zeros(6))
+    assert truncated and not terminated and info["sim_unstable"]
+    obs, info = env.reset(seed=1)
+    assert np.all(np.isfinite(obs)) and not info["sim_unstable"]
+    obs, *_ = env.step(np.zeros(6))
+    assert np.all(np.isfinite(obs))
+
+
+def test_connection_states_are_reported():
+    env = AssemblyEnv("shoe_shelf", operation=1)
+    _, info = env.reset(seed=0)
+    assert info["connections"] == {"sc1": "free"}
+    _engage(env)
+    assert env._states[1]["sc1"] == State.ENGAGED
