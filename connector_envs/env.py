@@ -5,7 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import mujoco
@@ -90,7 +90,7 @@ class AssemblyEnv(gym.Env):
 
     | index | meaning |
     |---|---|
-    | 0-2 | believed position of the held attachment minus its target (m, world); from the gripper, without the hidden offset |
+    | 0-2 | believed held attachment minus its target (m, world): from the gripper, without the hidden offset |
     | 3-5 | gripper rotation since the operation started (rotation vector, rad) |
     | 6-11 | force (N) and torque (N m) at the wrist, flange frame |
     | 12-17 | gripper joint velocities (m/s, rad/s) |
@@ -126,7 +126,7 @@ class AssemblyEnv(gym.Env):
     * v0: initial release.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
 
     def __init__(
         self,
@@ -191,7 +191,7 @@ class AssemblyEnv(gym.Env):
         self.frame_skip = frame_skip
         self.success_rotation, self.success_translation = float(success_rotation), float(success_translation)
         self.render_mode, self.width, self.height = render_mode, width, height
-        self.metadata = {**self.metadata, "render_fps": int(round(control_frequency))}
+        self.metadata = {**self.metadata, "render_fps": round(control_frequency)}
 
         heaviest = max(p.inertial.mass for p in self.task.parts.values())
         extent = float(np.ptp(np.array([p.pose.t for p in self.task.parts.values()]), axis=0).max())
@@ -416,20 +416,18 @@ class AssemblyEnv(gym.Env):
             raise RuntimeError("the simulation went unstable; call reset()")
         plan = self._plans[self._k]
         self.gripper.command(self.data, np.clip(action, -1.0, 1.0) * self._scale)
-        warnings_before = sum(w.number for w in self.data.warning)
+        warnings_before = int(self.data.warning.number.sum())
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
         self._op_steps += 1
-        if sum(w.number for w in self.data.warning) > warnings_before or not np.all(
-            np.isfinite(self.data.qpos)
-        ):
+        if int(self.data.warning.number.sum()) > warnings_before or not np.all(np.isfinite(self.data.qpos)):
             self._unstable = True
             info = self._info(
                 {"dist": 0.0, "rotation": 0.0, "progress": 0.0, "fastened": 0.0, "success": 0.0}
             )
             return np.zeros(OBS_SIZE, dtype=np.float32), 0.0, False, True, info
-        fastened_now = self._update_connections(plan)
+        rot_err, trans_err = self._held_error(plan)  # welding below does not move anything
+        fastened_now = self._update_connections(plan, rot_err, trans_err)
         done = all(s == State.FASTENED for s in self._states[self._k].values())
-        rot_err, trans_err = self._held_error(plan)
         success = done and rot_err < self.success_rotation and trans_err < self.success_translation
         terms = {
             "dist": -self._true_distance(plan) / 0.01,
@@ -442,7 +440,7 @@ class AssemblyEnv(gym.Env):
         terminated = truncated = False
         if done:
             self._op_success[self._k] = bool(success)
-        info = self._info(terms)
+        info = self._info(terms, (rot_err, trans_err))
         if done:
             info["is_success"] = bool(success)
             if self.operation is not None or self._k == len(self._ops) - 1:
@@ -454,7 +452,7 @@ class AssemblyEnv(gym.Env):
             truncated = True
         return self._observe(), reward, terminated, truncated, info
 
-    def _update_connections(self, plan: _OpPlan) -> bool:
+    def _update_connections(self, plan: _OpPlan, rot: float, trans: float) -> bool:
         """Advance the state machines of the current operation; True when it became fastened this step."""
         self._last_progress = self._progress
         op, data, model = plan.op, self.data, self.model
@@ -464,7 +462,6 @@ class AssemblyEnv(gym.Env):
         if plan.screw is not None:
             return self._update_screw(plan)
         errors = [pair_error(data, f, h) for f, h in plan.pairs]
-        rot, trans = self._held_error(plan)
         now = data.xpos[self.index.bodies[plan.grasp]].copy()
         settled = float(np.linalg.norm(now - self._last_held)) < SETTLED_MOTION
         self._last_held = now
@@ -576,9 +573,9 @@ class AssemblyEnv(gym.Env):
         )
         return np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
 
-    def _info(self, terms: dict[str, float]) -> dict[str, Any]:
+    def _info(self, terms: dict[str, float], errors: tuple[float, float] | None = None) -> dict[str, Any]:
         plan = self._plans[self._k]
-        rot_err, trans_err = self._held_error(plan)
+        rot_err, trans_err = errors or self._held_error(plan)
         return {
             "operation": self._k,
             "operation_type": plan.op.type,

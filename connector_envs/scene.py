@@ -134,7 +134,11 @@ def build_model(
     for i, pid in enumerate(task.graph.part_by_id):
         pose = task.parts[pid].pose
         parked[pid] = add_part(
-            spec, world, task.graph, task.parts[pid], pose.__class__(pose.R, PARKING + [i, 0, 0])
+            spec,
+            world,
+            task.graph,
+            task.parts[pid],
+            pose.__class__(pose.R, PARKING + np.array([i, 0.0, 0.0])),
         )
     connectors = [
         inst for e in task.graph.connections for inst in e.instances if inst.type != "mortise_tenon"
@@ -142,7 +146,7 @@ def build_model(
     for j, inst in enumerate(connectors):
         from .alignment import Pose
 
-        add_connector(spec, world, task, inst.id, Pose(np.eye(3), PARKING + [j * 0.05, 1.0, 0]))
+        add_connector(spec, world, task, inst.id, Pose(np.eye(3), PARKING + np.array([j * 0.05, 1.0, 0.0])))
     gripper.build(spec)
 
     body_names = [*task.graph.part_by_id, *(i.id for i in connectors)]

@@ -65,9 +65,9 @@ def test_random_actions_raise_no_mujoco_warning(task):
     env.action_space.seed(0)
     env.reset(seed=0)
     for _ in range(40):
-        _, _, _, truncated, info = env.step(env.action_space.sample())
+        *_, info = env.step(env.action_space.sample())
         assert not info["sim_unstable"]
-    assert all(w.number == 0 for w in env.data.warning)
+    assert env.data.warning.number.sum() == 0
 
 
 # ---- welds hold --------------------------------------------------------------------------------------
@@ -170,7 +170,7 @@ def test_screw_pushed_without_turning_does_not_advance():
     screw = env.index.bodies["sc1"]
     z0 = env.data.xpos[screw, 2]
     for _ in range(100):  # 5 s of full downward push, no yaw
-        obs, _, _, _, info = env.step(np.array([0, 0, -1.0, 0, 0, 0]))
+        *_, info = env.step(np.array([0, 0, -1.0, 0, 0, 0]))
         assert info["connections"]["sc1"] == "engaged"
     assert abs(env.data.qpos[slot.slide_qadr] - start) < 0.02e-3
     assert z0 - env.data.xpos[screw, 2] < 0.05e-3
@@ -261,7 +261,7 @@ def test_connections_form_in_every_copy_of_a_vector_env(vector):
                 for i in range(2)
             ]
         )
-        obs, _, terminated, truncated, info = envs.step(actions)
+        obs, _, terminated, _, info = envs.step(actions)
         fastened |= terminated & info.get("is_success", np.zeros(2, dtype=bool))
         if fastened.all():
             break

@@ -93,16 +93,29 @@ def test_assembled_configuration_does_not_interpenetrate(task):
     assert deepest > -1e-4, f"penetration of {-deepest * 1000:.3f} mm"
 
 
+def _wall_contacts(model, data):
+    """Contacts of a connector's shank whose normal is not along the connector's axis: side walls (a
+    dowel resting on its hole's bottom, the stop, is not a wall)."""
+    out = []
+    for c in data.contact[: data.ncon]:
+        for g in (c.geom1, c.geom2):
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g)
+            if name.endswith("/shank"):
+                axis = data.xmat[model.geom_bodyid[g]].reshape(3, 3)[:, 2]
+                if abs(float(np.dot(c.frame[:3], axis))) < 0.9:
+                    out.append((name, c.dist))
+    return out
+
+
 def test_connectors_sit_in_their_holes_without_touching_a_wall(task):
     parts, connectors = assembled_poses(task)
     if not connectors:
         pytest.skip("no dowels or screws in this task")
     model, data = _forward(task, parts, connectors)
-    touching = [c for c in _contacts(model, data) if "shank" in c[0] or "shank" in c[1]]
-    assert touching == []
+    assert _wall_contacts(model, data) == []
     # Control: 1.1x too thick, the same connectors do hit the walls.
     model, data = _forward(task, parts, connectors, connector_scale=1.1)
-    assert any("shank" in a or "shank" in b for a, b, _ in _contacts(model, data))
+    assert _wall_contacts(model, data)
 
 
 def _offset(pose: Pose, delta: np.ndarray) -> Pose:
