@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: run test test-slow test-all lint format bench venv clean
+.PHONY: run test test-slow test-all lint format bench venv clean demo leaderboard-full
 
 venv: $(STAMP)
 
@@ -16,7 +16,15 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,assets,dev]"
 	@touch $(STAMP)
 
+# The main job: a quick leaderboard (2 trials per operation, all tasks and strategies, ~5 min on 2 cores).
 run: $(STAMP)
+	$(BIN)/connector-envs leaderboard --trials 2 --workers 2 --out out/leaderboard
+
+# The full protocol of the paper (100 trials per operation); resumable, hours on 2 cores.
+leaderboard-full: $(STAMP)
+	$(BIN)/connector-envs leaderboard --trials 100 --workers 2 --out out/leaderboard-full
+
+demo: $(STAMP)
 	$(BIN)/connector-envs demo --out out/demo
 
 test: $(STAMP)

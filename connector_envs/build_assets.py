@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from .graph import AssemblyGraph, ConnectorSpec
-from .parts import Box, ConvexPiece, Cylinder
+from .parts import Box, ConvexPiece, Cylinder, rod_vertices
 from .resources import assets_dir, graphs_dir
 from .tasks.builder import BOTTOM_GAP, CLEARANCE, SCREW_HEAD, TaskDefinition
 
@@ -78,10 +78,11 @@ def connector_mesh(spec: ConnectorSpec):  # -> trimesh.Trimesh
     import trimesh
 
     if spec.type == "dowel":
-        return trimesh.creation.cylinder(radius=spec.diameter / 2, height=spec.length, sections=24)
+        return trimesh.convex.convex_hull(
+            rod_vertices(spec.diameter, -spec.length / 2, spec.length / 2, True, True, 32)
+        )
     hd, hh = SCREW_HEAD[0] * spec.diameter, SCREW_HEAD[1] * spec.diameter
-    shank = trimesh.creation.cylinder(radius=spec.diameter / 2, height=spec.length, sections=16)
-    shank.apply_translation([0, 0, -spec.length / 2])
+    shank = trimesh.convex.convex_hull(rod_vertices(spec.diameter, -spec.length, 0.0, True, False, 24))
     head = trimesh.creation.cylinder(radius=hd / 2, height=hh, sections=24)
     head.apply_translation([0, 0, hh / 2])
     return trimesh.util.concatenate([shank, head])

@@ -54,6 +54,25 @@ def _render_tasks_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def _leaderboard_cmd(args: argparse.Namespace) -> int:
+    from .leaderboard import markdown, run_leaderboard
+
+    board = run_leaderboard(
+        Path(args.out),
+        tasks=args.tasks,
+        strategies=args.strategies,
+        trials=args.trials,
+        perturbation=args.perturbation,
+        workers=args.workers,
+        seed=args.seed,
+        backend=args.backend,
+    )
+    print()
+    print(markdown(board))
+    print(f"wrote {args.out}/leaderboard.{{json,csv,md,png}} and {args.out}/trials.jsonl")
+    return 0
+
+
 def _demo_cmd(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
@@ -82,6 +101,24 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--tasks", nargs="+", help="subset of tasks (default: all)")
     r.add_argument("--out", default="docs/tasks", help="output folder (one sub-folder per task)")
     r.set_defaults(func=_render_tasks_cmd)
+
+    from .leaderboard import FIRST_LEADERBOARD_SEED, default_workers
+    from .task import TASKS
+
+    lb = sub.add_parser(
+        "leaderboard", help="the benchmark protocol: strategies x tasks x operations x trials"
+    )
+    lb.add_argument("--tasks", nargs="+", default=list(TASKS), help=f"subset of {', '.join(TASKS)}")
+    lb.add_argument(
+        "--strategies", nargs="+", default=["random", "grid", "hybrid"], help="subset of random grid hybrid"
+    )
+    lb.add_argument("--trials", type=int, default=100, help="trials per operation and strategy (paper: 100)")
+    lb.add_argument("--perturbation", type=float, default=0.003, help="hidden offset bound, m (paper: 3 mm)")
+    lb.add_argument("--workers", type=int, default=default_workers(), help="parallel workers")
+    lb.add_argument("--backend", choices=("process", "thread", "ray"), default="process")
+    lb.add_argument("--seed", type=int, default=FIRST_LEADERBOARD_SEED, help="first seed")
+    lb.add_argument("--out", default="out/leaderboard", help="output folder (a rerun resumes it)")
+    lb.set_defaults(func=_leaderboard_cmd)
 
     d = sub.add_parser("demo", help="end-to-end example: graphs, operations, pose alignment, drawings")
     d.add_argument("--out", default="out/demo", help="folder for the pictures")

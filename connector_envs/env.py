@@ -48,8 +48,8 @@ OBS_SIZE = 23
 #: Observation bounds (values are clipped to them): m, rad, N, N m, m/s, rad/s, flags.
 OBS_BOUND = np.array([5.0] * 3 + [np.pi] * 3 + [1000.0] * 6 + [50.0] * 6 + [1.0] * 5, dtype=np.float32)
 #: Step budgets per operation, at the default 20 Hz control.
-INSERTION_BUDGET = 150
-SCREW_BUDGET = 400
+INSERTION_BUDGET = 400
+SCREW_BUDGET = 600
 #: Contact classes while an operation runs: fixed bodies collide only with held ones, held ones with
 #: fixed ones and the table; parked bodies with nothing.
 FIXED_BITS, HELD_BITS, PARKED_BITS, TABLE_BITS = (1, 2), (2, 1), (0, 0), (0, 2)
@@ -110,7 +110,7 @@ class AssemblyEnv(gym.Env):
 
     ## Episode End
     Full-task mode (``operation=None``) walks through every operation; it terminates after the last one
-    and truncates when an operation runs out of its step budget (150 steps, screws 400). With
+    and truncates when an operation runs out of its step budget (400 steps, screws 600). With
     ``operation=k`` the episode is that one operation (earlier ones already fastened) and terminates when
     its connections are fastened. An operation succeeds when all its connections are fastened and the held
     component is within 0.05 rad and 0.2 mm of its ground-truth pose (``info["is_success"]``). A simulation
@@ -583,6 +583,9 @@ class AssemblyEnv(gym.Env):
             "rotation_error": rot_err,
             "translation_error": trans_err,
             "connections": {i: s.name.lower() for i, s in self._states[self._k].items()},
+            "all_connections": {
+                k: {i: s.name.lower() for i, s in v.items()} for k, v in self._states.items()
+            },
             "held_attachment_error": self.data.site_xpos[plan.pairs[0][1]]
             - self.data.site_xpos[plan.pairs[0][0]],
             "held_rotation_error": self._rotation_error_vector(plan),

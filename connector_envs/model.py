@@ -14,6 +14,7 @@ import numpy as np
 
 from .alignment import Pose, align_graph, connector_poses
 from .graph import AssemblyGraph
+from .parts import rod_vertices
 from .task import PartAsset, Task
 
 #: Contact parameters of the collision class (wood on wood, stiff contacts for mm-scale clearances).
@@ -154,28 +155,24 @@ def add_connector(
     mesh = f"{cspec.id}/visual"
     if spec.mesh(mesh) is None:
         spec.add_mesh(name=mesh, file=str(asset.visual))
-    r = scale * cspec.diameter / 2
     if cspec.type == "dowel":
         offset = 0.0
-        body.add_geom(
-            default=collision,
-            name=f"{instance}/shank",
-            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-            size=[r, cspec.length / 2, 0],
-        )
+        shank = rod_vertices(scale * cspec.diameter, -cspec.length / 2, cspec.length / 2, True, True)
     else:
         # the head sits on the clamped part's outer face: the through hole's length above the interface
         offset = float(
             graph.part_by_id[inst.attachment_2.part].attachment_by_id[inst.attachment_2.point].depth or 0.0
         )
+        shank = rod_vertices(scale * cspec.diameter, offset - cspec.length, offset, True, False)
+    spec.add_mesh(name=f"{instance}/shank", uservert=shank.ravel().tolist())
+    body.add_geom(
+        default=collision,
+        name=f"{instance}/shank",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname=f"{instance}/shank",
+    )
+    if cspec.type == "screw":
         assert asset.head_diameter is not None and asset.head_height is not None
-        body.add_geom(
-            default=collision,
-            name=f"{instance}/shank",
-            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-            pos=[0, 0, offset - cspec.length / 2],
-            size=[r, cspec.length / 2, 0],
-        )
         body.add_geom(
             default=collision,
             name=f"{instance}/head",

@@ -13,9 +13,9 @@ Collision geometry keeps every feature open and exact (CoACD would fill small ho
 * A square hole (mortise) is its own exclusion zone: the surrounding boxes are its walls.
 * The rest of each body box is split on the grid of zone boundaries into solid cells, merged greedily into
   as few boxes as the greedy pass finds.
-* Protrusions are primitive cylinders (round) or boxes (square).
+* Protrusions are convex prisms with a chamfered tip (:func:`pin_vertices`).
 
-Every piece is convex; MuJoCo collides them natively (boxes, cylinders) or as convex meshes (sectors).
+Every piece is convex; MuJoCo collides boxes and cylinders natively and the rest as convex meshes.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from .graph import Attachment
 
 #: Sides of the polygon that stands in for a round hole in the collision geometry.
-HOLE_SEGMENTS = 12
+HOLE_SEGMENTS = 16
 #: Segments of round features in the visual meshes.
 VISUAL_SEGMENTS = 32
 #: Kinds cut into the part / standing out of it.
@@ -37,6 +37,13 @@ HOLE_KINDS = frozenset({"hole", "screw_hole", "mortise", "socket"})
 PROTRUSION_KINDS = frozenset({"peg", "tenon", "stud"})
 #: Square cross-section kinds (``diameter`` is then the side length).
 SQUARE_KINDS = frozenset({"mortise", "tenon"})
+#: Chamfer of a pin's tip (tenon, peg, stud; dowels and screws alike): ``min(PIN_CHAMFER, fraction x
+#: diameter)``. It widens the capture range of an insertion from the clearance to about the chamfer, as
+#: on real dowels and tenons, and makes a tip that lands on a hole's edge slide towards its centre.
+PIN_CHAMFER = 1.0e-3
+PIN_CHAMFER_FRACTION = 0.2
+#: Sides of the polygon that stands in for a round pin.
+PIN_SEGMENTS = 24
 #: Exclusion zone half-width as a multiple of the hole polygon's circumradius.
 ZONE_FACTOR = 1.35
 
@@ -159,8 +166,8 @@ class PartGeometry:
 
     # ---- collision ---------------------------------------------------------------------------------
     def collision(self) -> tuple[list[Box], list[ConvexPiece], list[Cylinder]]:
-        """Convex collision pieces: boxes (body cells, square protrusions), sector prisms around round holes,
-        cylinders for round protrusions."""
+        """Convex collision pieces: boxes (body cells), convex meshes (sector prisms around round holes,
+        chamfered pins), cylinders (round bodies)."""
         boxes: list[Box] = []
         sectors: list[ConvexPiece] = []
         cylinders: list[Cylinder] = []
@@ -184,14 +191,7 @@ class PartGeometry:
                 if f.kind not in SQUARE_KINDS:
                     sectors += _sector_prisms(f, lo, hi, axis, sign)
             else:
-                n = np.asarray(f.normal, dtype=float)
-                center = np.asarray(f.position) + n * f.depth / 2
-                if f.kind in SQUARE_KINDS:
-                    size = [f.diameter] * 3
-                    size[axis] = f.depth
-                    boxes.append(Box(tuple(center), tuple(size)))
-                else:
-                    cylinders.append(Cylinder(tuple(center), tuple(n), f.diameter / 2, f.depth / 2))
+                sectors.append(ConvexPiece(tuple(map(tuple, pin_vertices(f).tolist()))))
         for i, b in enumerate(self.boxes):
             zones = zones_by_box.get(i, [])
             _check_disjoint(zones, i)
@@ -224,8 +224,12 @@ class PartGeometry:
                 center = np.asarray(f.position) - np.asarray(f.normal) * (f.depth - eps) / 2
                 cuts.append(_solid(f, axis, length, center))
             else:
-                center = np.asarray(f.position) + np.asarray(f.normal) * (f.depth - eps) / 2
-                adds.append(_solid(f, axis, f.depth + eps, center))
+                import manifold3d as mf
+
+                inside = np.asarray(f.position) - np.asarray(f.normal) * eps  # overlap the body a little
+                adds.append(
+                    mf.Manifold.hull_points((pin_vertices(f, VISUAL_SEGMENTS) + inside - f.position).tolist())
+                )
         if cuts:
             body = body - mf.Manifold.batch_boolean(cuts, mf.OpType.Add)
         if adds:
@@ -447,6 +451,28 @@ def _dedupe(vals: set[float], tol: float = 1e-9) -> list[float]:
     return out
 
 
+def chamfer(diameter: float) -> float:
+    return min(PIN_CHAMFER, PIN_CHAMFER_FRACTION * diameter)
+
+
+def pin_vertices(f: Attachment, segments: int = PIN_SEGMENTS) -> NDArray[np.float64]:
+    """Vertices (part frame) of a protrusion with a chamfered tip: full section from the shoulder to
+    ``depth - c``, ``c`` smaller at the tip. Round pins are polygons inscribed in their circle, so no pin is
+    wider than its nominal size anywhere."""
+    assert f.diameter is not None and f.depth is not None
+    c = chamfer(f.diameter)
+    R = feature_frame(f.normal)
+    r = f.diameter / 2
+    if f.kind in SQUARE_KINDS:
+        ring = lambda rad: [(x, y) for x in (-rad, rad) for y in (-rad, rad)]  # noqa: E731
+    else:
+        k = np.arange(segments) * 2 * np.pi / segments
+        ring = lambda rad: list(zip(rad * np.cos(k), rad * np.sin(k), strict=True))  # noqa: E731
+    local = [(x, y, 0.0) for x, y in ring(r)] + [(x, y, f.depth - c) for x, y in ring(r)]
+    local += [(x, y, f.depth) for x, y in ring(r - c)]
+    return np.asarray(local) @ R.T + np.asarray(f.position)
+
+
 def feature_frame(normal: Vec3) -> NDArray[np.float64]:
     """Rotation whose z axis is ``normal`` (shortest arc from +z): the frame features are built in."""
     from .alignment import shortest_arc
@@ -474,3 +500,15 @@ def hole_wall(
     ]
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
     return pieces, corners @ R.T + p, R
+
+
+def rod_vertices(
+    diameter: float, z0: float, z1: float, chamfer_low: bool, chamfer_high: bool, segments: int = PIN_SEGMENTS
+) -> NDArray[np.float64]:
+    """A rod along z from ``z0`` to ``z1`` (a dowel, a screw's shank), its ends chamfered as asked."""
+    r, c = diameter / 2, chamfer(diameter)
+    k = np.arange(segments) * 2 * np.pi / segments
+    ring = lambda rad, z: [(rad * np.cos(a), rad * np.sin(a), z) for a in k]  # noqa: E731
+    pts = ring(r - c, z0) + ring(r, z0 + c) if chamfer_low else ring(r, z0)
+    pts += ring(r - c, z1) + ring(r, z1 - c) if chamfer_high else ring(r, z1)
+    return np.asarray(pts)

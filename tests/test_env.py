@@ -33,7 +33,7 @@ def test_gymnasium_and_sb3_checkers_pass_without_warnings(env_id, operation):
 def test_registered_step_limits_match_the_graphs():
     for env_id, (task, steps) in connector_envs.ENV_IDS.items():
         ops = load_task(task).graph.operations()
-        assert steps == sum(400 if o.type == "screw" else 150 for o in ops)
+        assert steps == sum(600 if o.type == "screw" else 400 for o in ops)
         assert gym.spec(env_id).max_episode_steps == steps
 
 
@@ -310,5 +310,7 @@ def test_connection_states_are_reported():
     env = AssemblyEnv("shoe_shelf", operation=1)
     _, info = env.reset(seed=0)
     assert info["connections"] == {"sc1": "free"}
+    assert info["all_connections"][0] == {"mt1": "fastened", "mt2": "fastened"}  # done before operation 1
+    assert set(info["all_connections"]) == set(range(11))
     _engage(env)
     assert env._states[1]["sc1"] == State.ENGAGED

@@ -17,13 +17,16 @@ from ..alignment import Pose
 from ..graph import AssemblyGraph, Attachment, ConnectorSpec, load_graph
 from ..parts import Body, PartGeometry
 
-#: Radial clearance (per side, m) of each mating feature: the play a seated connector or tenon has.
+#: Radial clearance (per side, m) of each mating feature: the play a seated connector or tenon has. With
+#: the polygon stand-ins for round holes (16 sides, circumscribed) and pins (24 sides, inscribed), the
+#: worst-case lateral play of an 8 mm dowel is 0.05 + 0.08 + 0.03 = 0.16 mm, under the 0.2 mm success
+#: threshold; the chamfers on pins (see parts.py) give the capture range.
 #: Well below the protocol's 3 mm perturbation (insertion needs search) and below its 0.2 mm success
 #: threshold (a seated part can meet it). Geom margins must stay smaller than these.
 CLEARANCE = {
-    "dowel": 0.1e-3,
-    "tenon": 0.1e-3,
-    "peg": 0.1e-3,
+    "dowel": 0.05e-3,
+    "tenon": 0.05e-3,
+    "peg": 0.05e-3,
     "stud": 0.05e-3,
     "screw_pilot": 0.1e-3,
     "screw_through": 0.4e-3,

@@ -1,0 +1,35 @@
+"""Leaderboard throughput: trials per second with 1 and 2 workers, processes against threads (MuJoCo
+releases the GIL in mj_step, so threads can scale too).
+
+Run: ``python benchmarks/leaderboard_speed.py [--trials 3]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+from connector_envs.leaderboard import run_leaderboard
+
+
+def main(trials: int) -> None:
+    kw = {"tasks": ["plane"], "strategies": ["grid"], "trials": trials, "progress": False}
+    print("| backend | workers | trials | seconds | trials/s | speed-up |")
+    print("|---|---|---|---|---|---|")
+    base = None
+    for backend, workers in (("process", 1), ("process", 2), ("thread", 2)):
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            board = run_leaderboard(Path(tmp), workers=workers, backend=backend, **kw)
+            dt = time.perf_counter() - t0
+        rate = board["trials"] / dt
+        base = base or rate
+        print(f"| {backend} | {workers} | {board['trials']} | {dt:.1f} | {rate:.2f} | {rate / base:.2f}x |")
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--trials", type=int, default=3)
+    main(parser.parse_args().trials)

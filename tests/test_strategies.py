@@ -1,0 +1,121 @@
+"""Scripted strategies and the leaderboard: grid order, no ground truth, hybrid vs grid, resumable runs."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from connector_envs.env import AssemblyEnv
+from connector_envs.leaderboard import TrialKey, load_records, run_leaderboard, run_trial
+from connector_envs.strategies import PUBLIC_INFO, STRATEGIES, HideGroundTruth, grid_waypoints
+
+
+def test_grid_covers_the_square_in_s_order():
+    pts = grid_waypoints()
+    axis = np.round(np.arange(-5, 6, 2) * 1e-3, 9)
+    assert len(pts) == 36
+    assert {tuple(np.round(p, 9)) for p in pts} == {(x, y) for x in axis for y in axis}
+    steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    np.testing.assert_allclose(steps, 0.002, atol=1e-12)  # S order: every move is one grid step
+    for row in range(6):  # rows alternate direction
+        xs = pts[row * 6 : row * 6 + 6, 0]
+        assert np.all(np.diff(xs) > 0) if row % 2 == 0 else np.all(np.diff(xs) < 0)
+
+
+def test_wrapper_hides_ground_truth():
+    env = HideGroundTruth(AssemblyEnv("plane", operation=1))
+    _, info = env.reset(seed=0)
+    assert set(info) <= set(PUBLIC_INFO)
+    assert "hidden_offset" not in info and "held_attachment_error" not in info
+    _, _, _, _, info = env.step(np.zeros(6))
+    assert set(info) <= set(PUBLIC_INFO)
+
+
+class _Spy:
+    """Wraps a strategy and records everything it is given."""
+
+    def __init__(self, inner):
+        self.inner, self.seen = inner, []
+        self.name = inner.name
+
+    def reset(self, obs, info):
+        self.seen.append(dict(info))
+        self.inner.reset(obs, info)
+
+    def act(self, obs):
+        return self.inner.act(obs)
+
+
+@pytest.mark.parametrize("name", list(STRATEGIES))
+def test_strategies_only_ever_see_public_info(name, monkeypatch):
+    import connector_envs.leaderboard as lb
+
+    spies = []
+
+    def make(n, seed):
+        spies.append(_Spy(STRATEGIES[n](seed=seed)))
+        return spies[-1]
+
+    monkeypatch.setattr(lb, "_strategy", make)
+    record = run_trial(TrialKey("plane", 0, name, 10_000))
+    assert record.steps > 0
+    assert all(set(seen) <= set(PUBLIC_INFO) for spy in spies for seen in spy.seen)
+
+
+def test_hybrid_succeeds_at_least_as_often_as_grid_on_a_dowel_insertion():
+    seeds = range(10_000, 10_006)
+    rates = {}
+    for name in ("grid", "hybrid"):
+        rates[name] = np.mean([run_trial(TrialKey("plane", 1, name, s)).success for s in seeds])
+    assert rates["hybrid"] >= rates["grid"]
+    assert rates["grid"] > 0  # the search does find holes
+
+
+def test_interrupted_leaderboard_resumes_to_the_same_trials(tmp_path):
+    kw = {
+        "tasks": ["lego_figure"],
+        "strategies": ["random", "grid"],
+        "trials": 1,
+        "workers": 1,
+        "progress": False,
+    }
+    full = run_leaderboard(tmp_path / "full", **kw)
+    part = tmp_path / "part"
+    part.mkdir()
+    lines = (tmp_path / "full" / "trials.jsonl").read_text().splitlines()
+    # an interruption: half the trials written, the last line cut in the middle
+    (part / "trials.jsonl").write_text("\n".join(lines[:7]) + "\n" + lines[7][:25])
+    resumed = run_leaderboard(part, **kw)
+
+    def essence(path):
+        return sorted(
+            (r.task, r.operation, r.strategy, r.seed, r.success, r.steps, round(r.translation_error, 12))
+            for r in load_records(path)
+        )
+
+    assert essence(part / "trials.jsonl") == essence(tmp_path / "full" / "trials.jsonl")
+    assert len(load_records(part / "trials.jsonl")) == len(lines)  # nothing duplicated
+    assert resumed["tasks"] == full["tasks"]
+    for name in ("leaderboard.json", "leaderboard.csv", "leaderboard.md", "leaderboard.png"):
+        assert (part / name).stat().st_size > 0
+    assert json.loads((part / "leaderboard.json").read_text())["trials"] == len(lines)
+
+
+def test_worker_processes_give_the_same_records_as_one_worker(tmp_path):
+    kw = {"tasks": ["lego_figure"], "strategies": ["hybrid"], "trials": 1, "progress": False}
+    run_leaderboard(tmp_path / "one", workers=1, **kw)
+    run_leaderboard(tmp_path / "two", workers=2, **kw)
+
+    def essence(path):
+        return sorted((r.operation, r.seed, r.success, r.steps) for r in load_records(path / "trials.jsonl"))
+
+    assert essence(tmp_path / "one") == essence(tmp_path / "two")
+
+
+def test_bad_leaderboard_arguments(tmp_path):
+    with pytest.raises(KeyError, match="valid: chair"):
+        run_leaderboard(tmp_path, tasks=["table"])
+    with pytest.raises(KeyError, match="valid: random, grid, hybrid"):
+        run_leaderboard(tmp_path, strategies=["magic"])
