@@ -513,7 +513,7 @@ def _parse_graph(data: Any) -> AssemblyGraph:
         )
 
     assemblies = []
-    for i, a in enumerate(_list(top["assemblies"], "assemblies")):
+    for i, a in enumerate(_list(top.get("assemblies", []), "assemblies")):
         a = _keys(a, f"assemblies[{i}]", ("id", "name"))
         assemblies.append(
             Assembly(id=_str(a["id"], f"assemblies[{i}].id"), name=_str(a["name"], f"assemblies[{i}].name"))

@@ -418,3 +418,14 @@ def test_operations_are_deterministic_and_respect_dependencies(bench_path):
         # Everything the operation's fixed side holds was put there by an earlier operation or is a part.
         placed = {h for o in a[: op.index] for h in o.held}
         assert all(body in placed or body in ("leg_a", "seat") for body in op.fixed)
+
+
+def test_missing_optional_sections_are_graph_errors_not_crashes(bench_dict):
+    """Found by the mutation test in a fresh clone: a graph without "assemblies" raised KeyError."""
+    for key in ("assemblies", "composition", "connections"):  # the bench is invalid without them
+        d = copy.deepcopy(bench_dict)
+        del d[key]
+        with pytest.raises(GraphError):
+            load_graph(d)
+    del bench_dict["equivalence"]  # optional: no identical parts declared
+    assert load_graph(bench_dict).equivalence == ()
