@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 from collections.abc import Sequence
@@ -73,6 +74,33 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def _extraction_eval_cmd(args: argparse.Namespace) -> int:
+    from .extraction.evaluate import baseline, evaluate, format_table, load_predictions, truth
+
+    if args.write_truth:
+        Path(args.write_truth).write_text(json.dumps(truth(), indent=1) + "\n")
+        print(f"wrote the ground truth (a perfect prediction, and the file format) to {args.write_truth}")
+        return 0
+    rows = {}
+    if args.predictions:
+        rows[f"predictions ({Path(args.predictions).name})"] = evaluate(load_predictions(args.predictions))
+    for name in ("random", "count_aware"):
+        rows[f"{name} baseline (expected over {args.repeats} draws)"] = baseline(name, repeats=args.repeats)
+    print(format_table(rows))
+    return 0
+
+
+def _render_manual_cmd(args: argparse.Namespace) -> int:
+    from .extraction.renders import render_manual
+    from .extraction.steps import steps
+    from .task import load_task
+
+    task = load_task(args.task)
+    for path in render_manual(task, steps(task.graph), Path(args.out)):
+        print(f"wrote {path}")
+    return 0
+
+
 def _demo_cmd(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
@@ -119,6 +147,17 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument("--seed", type=int, default=FIRST_LEADERBOARD_SEED, help="first seed")
     lb.add_argument("--out", default="out/leaderboard", help="output folder (a rerun resumes it)")
     lb.set_defaults(func=_leaderboard_cmd)
+
+    ev = sub.add_parser("extraction-eval", help="Table 1: Set / Pair matching of predicted connections")
+    ev.add_argument("--predictions", help='JSON {"task": {"step": [["1A", "2C"], ...]}}')
+    ev.add_argument("--repeats", type=int, default=200, help="draws per step for the random baselines")
+    ev.add_argument("--write-truth", metavar="FILE", help="write the ground truth in the predictions format")
+    ev.set_defaults(func=_extraction_eval_cmd)
+
+    rm = sub.add_parser("render-manual", help="VLM inputs: labelled component renders and manual pages")
+    rm.add_argument("task", help=f"one of {', '.join(TASKS)}")
+    rm.add_argument("--out", required=True, help="output folder")
+    rm.set_defaults(func=_render_manual_cmd)
 
     d = sub.add_parser("demo", help="end-to-end example: graphs, operations, pose alignment, drawings")
     d.add_argument("--out", default="out/demo", help="folder for the pictures")

@@ -38,8 +38,11 @@ def render_scene(
     show_sites: bool = False,
     azimuth: float = 135.0,
     elevation: float = -25.0,
+    lookat: np.ndarray | None = None,
+    distance: float | None = None,
 ) -> np.ndarray:
-    """Render a spec from a camera framing all its bodies; returns an (h, w, 3) uint8 image."""
+    """Render a spec from a camera framing all its bodies (or at ``lookat`` / ``distance``); returns an
+    (h, w, 3) uint8 image."""
     spec.visual.global_.offwidth = max(width, 640)
     spec.visual.global_.offheight = max(height, 480)
     spec.visual.quality.shadowsize = 0
@@ -62,9 +65,10 @@ def render_scene(
     opt = mujoco.MjvOption()
     opt.sitegroup[4] = 1 if show_sites else 0
     with mujoco.Renderer(model, height, width) as renderer:
-        renderer.update_scene(
-            data, camera=_camera((lo + hi) / 2, extent, azimuth, elevation), scene_option=opt
-        )
+        cam = _camera((lo + hi) / 2 if lookat is None else np.asarray(lookat), extent, azimuth, elevation)
+        if distance is not None:
+            cam.distance = distance
+        renderer.update_scene(data, camera=cam, scene_option=opt)
         return renderer.render().copy()
 
 
