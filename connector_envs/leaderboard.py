@@ -243,7 +243,14 @@ def _run_ray(batches: list[list[TrialKey]], perturbation: float, workers: int, w
     except ImportError as exc:  # pragma: no cover - depends on the optional extra
         raise RuntimeError("--backend ray needs Ray: pip install 'connector-envs[ray]'") from exc
     if not ray.is_initialized():
-        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        # RAY_ADDRESS (or `ray start --head` on this machine) joins a cluster; otherwise a local instance
+        address = os.environ.get("RAY_ADDRESS")
+        ray.init(
+            address=address,
+            num_cpus=None if address else workers,
+            include_dashboard=False,
+            log_to_driver=False,
+        )
     remote = ray.remote(_run_batch)
     pending = [remote.remote(b, perturbation) for b in batches]
     while pending:

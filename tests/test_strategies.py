@@ -119,3 +119,22 @@ def test_bad_leaderboard_arguments(tmp_path):
         run_leaderboard(tmp_path, tasks=["table"])
     with pytest.raises(KeyError, match="valid: random, grid, hybrid"):
         run_leaderboard(tmp_path, strategies=["magic"])
+
+
+def test_ray_backend_gives_the_same_records_as_the_local_one(tmp_path):
+    ray = pytest.importorskip("ray")
+    kw = {"tasks": ["plane"], "strategies": ["grid"], "trials": 1, "progress": False}
+    try:
+        run_leaderboard(tmp_path / "ray", workers=2, backend="ray", **kw)
+    finally:
+        ray.shutdown()
+    run_leaderboard(tmp_path / "local", workers=1, **kw)
+
+    def essence(path):
+        return sorted(
+            (r.operation, r.seed, r.success, r.steps, round(r.translation_error, 12))
+            for r in load_records(path / "trials.jsonl")
+        )
+
+    assert essence(tmp_path / "ray") == essence(tmp_path / "local")
+    assert len(essence(tmp_path / "ray")) == 12
