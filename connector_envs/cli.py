@@ -74,6 +74,44 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train_cmd(args: argparse.Namespace) -> int:
+    from .rl.train import train
+
+    path = train(
+        args.env,
+        args.operation,
+        args.algo,
+        args.steps,
+        args.seed,
+        args.out,
+        args.hyperparams,
+        eval_freq=args.eval_freq,
+        vec=args.vec,
+    )
+    print(f"wrote {path} (+ progress.csv, learning_curve.png, checkpoints/)")
+    return 0
+
+
+def _evaluate_cmd(args: argparse.Namespace) -> int:
+    import connector_envs
+
+    from .leaderboard import markdown, run_leaderboard
+
+    if args.env not in connector_envs.ENV_IDS:
+        raise ValueError(f"unknown env {args.env!r}; valid: {', '.join(connector_envs.ENV_IDS)}")
+    task = connector_envs.ENV_IDS[args.env][0]
+    board = run_leaderboard(
+        Path(args.out),
+        tasks=[task],
+        strategies=[f"policy:{args.policy}", *args.compare],
+        trials=args.trials,
+        workers=args.workers,
+        operations=[args.operation],
+    )
+    print(markdown(board))
+    return 0
+
+
 def _extraction_eval_cmd(args: argparse.Namespace) -> int:
     from .extraction.evaluate import baseline, evaluate, format_table, load_predictions, truth
 
@@ -147,6 +185,28 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument("--seed", type=int, default=FIRST_LEADERBOARD_SEED, help="first seed")
     lb.add_argument("--out", default="out/leaderboard", help="output folder (a rerun resumes it)")
     lb.set_defaults(func=_leaderboard_cmd)
+
+    tr = sub.add_parser("train", help="train an RL policy (PPO or SAC) on one operation (needs the rl extra)")
+    tr.add_argument("--env", required=True, help="e.g. Connector/Plane-v0")
+    tr.add_argument("--operation", type=int, required=True)
+    tr.add_argument("--algo", default="ppo", help="ppo or sac")
+    tr.add_argument("--steps", type=int, default=200_000)
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--hyperparams", help="YAML file (default: connector_envs/rl/hyperparams.yml)")
+    tr.add_argument("--eval-freq", type=int, default=10_000)
+    tr.add_argument("--vec", choices=("dummy", "subproc"), default="dummy")
+    tr.add_argument("--out", default="out/train")
+    tr.set_defaults(func=_train_cmd)
+
+    evp = sub.add_parser("evaluate", help="a trained policy under the leaderboard protocol")
+    evp.add_argument("--policy", required=True, help="path to model.zip")
+    evp.add_argument("--env", required=True)
+    evp.add_argument("--operation", type=int, required=True)
+    evp.add_argument("--trials", type=int, default=100)
+    evp.add_argument("--workers", type=int, default=1)
+    evp.add_argument("--compare", nargs="*", default=["grid"], help="scripted strategies to run beside it")
+    evp.add_argument("--out", default="out/evaluate")
+    evp.set_defaults(func=_evaluate_cmd)
 
     ev = sub.add_parser("extraction-eval", help="Table 1: Set / Pair matching of predicted connections")
     ev.add_argument("--predictions", help='JSON {"task": {"step": [["1A", "2C"], ...]}}')

@@ -598,6 +598,12 @@ class AssemblyEnv(gym.Env):
             "is_success": False,
         }
 
+    def set_perturbation(self, value: float) -> None:
+        """Change the hidden perturbation bound (m) from the next operation on (a training curriculum)."""
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"perturbation must be a finite number >= 0, got {value!r}")
+        self.perturbation = float(value)
+
     # ---- helpers for oracles and tests ---------------------------------------------------------------
     @property
     def current_operation(self) -> Operation:

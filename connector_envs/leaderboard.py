@@ -67,7 +67,11 @@ def _strategy(name: str, seed: int) -> Any:
 
     if name in STRATEGIES:
         return STRATEGIES[name](seed=seed)
-    raise KeyError(f"unknown strategy {name!r}; valid: {', '.join(STRATEGIES)}")
+    if name.startswith("policy:"):
+        from .rl.policy import TrainedPolicy
+
+        return TrainedPolicy(name.removeprefix("policy:"))
+    raise KeyError(f"unknown strategy {name!r}; valid: {', '.join(STRATEGIES)} or policy:PATH/model.zip")
 
 
 _ENVS: dict[tuple[str, int, float], Any] = {}
@@ -118,13 +122,19 @@ def _run_batch(keys: list[TrialKey], perturbation: float) -> list[TrialRecord]:
     return [run_trial(k, perturbation) for k in keys]
 
 
-def trial_keys(tasks: Iterable[str], strategies: Iterable[str], trials: int, seed: int) -> list[TrialKey]:
+def trial_keys(
+    tasks: Iterable[str],
+    strategies: Iterable[str],
+    trials: int,
+    seed: int,
+    operations: Sequence[int] | None = None,
+) -> list[TrialKey]:
     from .task import load_task
 
     keys = []
     for task in tasks:
         n_ops = len(load_task(task).graph.operations())
-        for op in range(n_ops):
+        for op in range(n_ops) if operations is None else operations:
             for strategy in strategies:
                 keys += [TrialKey(task, op, strategy, seed + i) for i in range(trials)]
     return keys
@@ -153,6 +163,7 @@ def run_leaderboard(
     seed: int = FIRST_LEADERBOARD_SEED,
     backend: str = "process",
     progress: bool = True,
+    operations: Sequence[int] | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) the protocol and write the aggregates; returns the leaderboard dictionary.
 
@@ -164,6 +175,7 @@ def run_leaderboard(
         workers: Parallel workers; ``backend`` "process" (default: measured faster here), "thread" or
             "ray" (needs ``pip install connector-envs[ray]`` and a running or local Ray).
         seed: First seed.
+        operations: Only these operation indices (e.g. the one a trained policy learned).
     """
     from tqdm import tqdm
 
@@ -172,7 +184,7 @@ def run_leaderboard(
     bad = [t for t in tasks if t not in TASKS]
     if bad:
         raise KeyError(f"unknown tasks {bad}; valid: {', '.join(TASKS)}")
-    bad = [s for s in strategies if s not in STRATEGIES]
+    bad = [s for s in strategies if s not in STRATEGIES and not s.startswith("policy:")]
     if bad:
         raise KeyError(f"unknown strategies {bad}; valid: {', '.join(STRATEGIES)}")
     if trials < 1 or workers < 1:
@@ -191,7 +203,7 @@ def run_leaderboard(
         with path.open("a") as f:
             f.write("\n")
     done = {r.key for r in existing if r.perturbation == perturbation}
-    todo = [k for k in trial_keys(tasks, strategies, trials, seed) if k not in done]
+    todo = [k for k in trial_keys(tasks, strategies, trials, seed, operations) if k not in done]
     # Batches of trials of one operation keep each worker's env cache warm.
     batches: list[list[TrialKey]] = []
     for k in todo:
@@ -223,7 +235,7 @@ def run_leaderboard(
                 for f in futures:
                     write(f.result())
     bar.close()
-    wanted = set(trial_keys(tasks, strategies, trials, seed))
+    wanted = set(trial_keys(tasks, strategies, trials, seed, operations))
     records = [r for r in load_records(path) if r.key in wanted and r.perturbation == perturbation]
     board = aggregate(records)
     board["settings"] = {

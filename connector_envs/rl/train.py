@@ -1,0 +1,253 @@
+"""``connector-envs train``: PPO or SAC on one operation of a task, with hyperparameters from YAML,
+vectorised envs, observation / reward normalisation, a perturbation curriculum, checkpoints, an
+evaluation callback, a progress bar, ``progress.csv`` and a learning-curve PNG."""
+
+from __future__ import annotations
+
+import inspect
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+EXTRA_KEYS = {"n_envs", "normalize", "curriculum"}
+ALGOS = ("ppo", "sac")
+
+
+class ConfigError(ValueError):
+    """A bad hyperparameter file or entry; the message lists the valid names."""
+
+
+def _algo_class(algo: str) -> Any:
+    if algo not in ALGOS:
+        raise ConfigError(f"unknown algorithm {algo!r}; valid: {', '.join(ALGOS)}")
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[algo]
+
+
+def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> dict[str, Any]:
+    """The hyperparameters for ``algo`` on ``env_id``: the file's ``default`` updated by the env's entry.
+
+    Raises:
+        ConfigError: unknown algorithm, a key that is neither a constructor argument of the algorithm
+            nor one of ``n_envs``, ``normalize``, ``curriculum``, or a file that is not a YAML mapping.
+    """
+    cls = _algo_class(algo)
+    text = (
+        Path(path).read_text()
+        if path
+        else (resources.files("connector_envs.rl") / "hyperparams.yml").read_text()
+    )
+    data = yaml.safe_load(text)
+    if not isinstance(data, dict) or not isinstance(data.get(algo, {}), dict):
+        raise ConfigError("hyperparameters must be a mapping {algo: {env id or default: {key: value}}}")
+    section = data.get(algo, {})
+    params = {**section.get("default", {}), **section.get(env_id, {})}
+    valid = (
+        set(inspect.signature(cls.__init__).parameters) - {"self", "env", "_init_setup_model"} | EXTRA_KEYS
+    )
+    bad = sorted(set(params) - valid)
+    if bad:
+        raise ConfigError(f"unknown {algo} hyperparameters {bad}; valid: {', '.join(sorted(valid))}")
+    return params
+
+
+def _make_env(env_id: str, operation: int, seed: int, rank: int) -> Any:
+    def make():
+        import gymnasium as gym
+        from stable_baselines3.common.monitor import Monitor
+
+        import connector_envs  # noqa: F401
+
+        env = Monitor(gym.make(env_id, operation=operation), info_keywords=("is_success",))
+        env.reset(seed=seed + 1000 * rank)
+        return env
+
+    return make
+
+
+def make_vec_env(env_id: str, operation: int, n_envs: int, seed: int, vec: str = "dummy") -> Any:
+    """``n_envs`` copies of the single-operation env; ``vec`` "dummy" (one process, the fastest here for
+    small n: see docs/benchmarks.md) or "subproc"."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    fns = [_make_env(env_id, operation, seed, i) for i in range(n_envs)]
+    return SubprocVecEnv(fns) if vec == "subproc" else DummyVecEnv(fns)
+
+
+def _callbacks(
+    out: Path,
+    total: int,
+    curriculum: dict[str, float] | None,
+    eval_env: Any,
+    eval_freq: int,
+    n_eval: int,
+    progress: bool,
+) -> list[Any]:
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+
+    class Progress(BaseCallback):
+        def _on_training_start(self) -> None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc="train", disable=not progress)
+
+        def _on_step(self) -> bool:
+            self.bar.update(self.training_env.num_envs)
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    class Curriculum(BaseCallback):
+        """Hidden perturbation from ``start`` to ``end`` (m) over the first ``fraction`` of training."""
+
+        def _on_step(self) -> bool:
+            assert curriculum is not None
+            f = min(1.0, self.num_timesteps / max(1.0, curriculum["fraction"] * total))
+            value = curriculum["start"] + f * (curriculum["end"] - curriculum["start"])
+            self.training_env.env_method("set_perturbation", value)
+            self.logger.record("train/perturbation", value)
+            return True
+
+    cbs: list[Any] = [
+        Progress(),
+        CheckpointCallback(max(eval_freq, 1000), str(out / "checkpoints"), name_prefix="model"),
+    ]
+    if curriculum:
+        cbs.append(Curriculum())
+    if eval_env is not None:
+        cbs.append(
+            EvalCallback(
+                eval_env,
+                n_eval_episodes=n_eval,
+                eval_freq=eval_freq,
+                best_model_save_path=str(out),
+                log_path=str(out / "eval"),
+                deterministic=True,
+            )
+        )
+    return cbs
+
+
+def train(
+    env_id: str,
+    operation: int,
+    algo: str = "ppo",
+    steps: int = 200_000,
+    seed: int = 0,
+    out: str | Path = "out/train",
+    hyperparams: str | Path | None = None,
+    eval_freq: int = 10_000,
+    n_eval: int = 10,
+    vec: str = "dummy",
+    progress: bool = True,
+) -> Path:
+    """Train and save ``out/model.zip`` (+ ``vecnormalize.pkl``, ``progress.csv``, ``learning_curve.png``).
+
+    Returns:
+        The path of the saved model.
+    """
+    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    import connector_envs
+
+    if env_id not in connector_envs.ENV_IDS:
+        raise ConfigError(f"unknown env {env_id!r}; valid: {', '.join(connector_envs.ENV_IDS)}")
+    params = load_hyperparams(algo, env_id, hyperparams)
+    cls = _algo_class(algo)
+    n_envs = int(params.pop("n_envs", 1))
+    normalize = bool(params.pop("normalize", True))
+    curriculum = params.pop("curriculum", None)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    env = make_vec_env(env_id, operation, n_envs, seed, vec)
+    eval_env = make_vec_env(env_id, operation, 1, seed + 10_000)
+    if normalize:
+        env = VecNormalize(env, norm_obs=True, norm_reward=True, clip_obs=10.0)
+        eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
+    model = cls(env=env, seed=seed, verbose=0, **params)
+    model.set_logger(configure(str(out), ["csv"]))
+
+    callbacks = _callbacks(out, steps, curriculum, eval_env, max(eval_freq // n_envs, 1), n_eval, progress)
+    if normalize:
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        class ShareStats(BaseCallback):  # evaluate with the training statistics
+            def _on_step(self) -> bool:
+                eval_env.obs_rms = env.obs_rms
+                return True
+
+        callbacks.insert(0, ShareStats())
+    model.learn(total_timesteps=steps, callback=callbacks)
+    model.save(out / "model.zip")
+    if normalize:
+        env.save(str(out / "vecnormalize.pkl"))
+    (out / "config.yml").write_text(
+        yaml.safe_dump(
+            {
+                "env": env_id,
+                "operation": operation,
+                "algo": algo,
+                "steps": steps,
+                "seed": seed,
+                "hyperparams": {**params, "n_envs": n_envs, "normalize": normalize, "curriculum": curriculum},
+            }
+        )
+    )
+    plot_learning_curve(out)
+    env.close()
+    eval_env.close()
+    return out / "model.zip"
+
+
+def plot_learning_curve(out: Path) -> Path | None:
+    """``learning_curve.png`` from ``progress.csv`` (episode return and success rate against steps)."""
+    import csv
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = out / "progress.csv"
+    if not path.exists():
+        return None
+    rows = list(csv.DictReader(path.open()))
+
+    def series(key: str) -> tuple[np.ndarray, np.ndarray]:
+        pts = [
+            (float(r["time/total_timesteps"]), float(r[key])) for r in rows if r.get(key) not in (None, "")
+        ]
+        return (
+            (np.array([p[0] for p in pts]), np.array([p[1] for p in pts]))
+            if pts
+            else (np.zeros(0), np.zeros(0))
+        )
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for key, label in (("rollout/ep_rew_mean", "training return"), ("eval/mean_reward", "evaluation return")):
+        x, y = series(key)
+        if len(x):
+            ax.plot(x, y, label=label)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("return")
+    ax2 = ax.twinx()
+    for key, label in (
+        ("rollout/success_rate", "training success"),
+        ("eval/success_rate", "evaluation success"),
+    ):
+        x, y = series(key)
+        if len(x):
+            ax2.plot(x, y, "--", label=label)
+    ax2.set_ylim(0, 1)
+    ax2.set_ylabel("success rate")
+    fig.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out / "learning_curve.png", dpi=120)
+    plt.close(fig)
+    return out / "learning_curve.png"
