@@ -7,9 +7,9 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from connector_envs.leaderboard import load_records, run_leaderboard  # noqa: E402
-from connector_envs.rl.policy import TrainedPolicy  # noqa: E402
-from connector_envs.rl.train import ConfigError, load_hyperparams, train  # noqa: E402
+from connector_envs.leaderboard import load_records, run_leaderboard
+from connector_envs.rl.policy import TrainedPolicy
+from connector_envs.rl.train import ConfigError, load_hyperparams, train
 
 
 @pytest.fixture(scope="module")
