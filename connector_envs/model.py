@@ -65,6 +65,30 @@ def new_spec(name: str, timestep: float = 0.002) -> mujoco.MjSpec:
     return spec
 
 
+def add_environment(spec: mujoco.MjSpec) -> None:
+    """Two directional lights and a gradient sky."""
+    world = spec.worldbody
+    world.add_light(
+        name="key", pos=[0.5, -0.8, 1.5], dir=[-0.3, 0.5, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    )
+    world.add_light(
+        name="fill",
+        pos=[-0.8, 0.5, 1.0],
+        dir=[0.5, -0.3, -0.6],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.3, 0.3, 0.3],
+    )
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.85, 0.9, 0.97],
+        rgb2=[0.55, 0.62, 0.72],
+        width=64,
+        height=64,
+    )
+
+
 def add_part(
     spec: mujoco.MjSpec,
     parent: mujoco.MjsBody,
@@ -248,16 +272,7 @@ def assembled_scene(
             contype=0,
             conaffinity=0,
         )
-    spec.worldbody.add_light(
-        name="key", pos=[0.5, -0.8, 1.5], dir=[-0.3, 0.5, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
-    )
-    spec.worldbody.add_light(
-        name="fill",
-        pos=[-0.8, 0.5, 1.0],
-        dir=[0.5, -0.3, -0.6],
-        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-        diffuse=[0.3, 0.3, 0.3],
-    )
+    add_environment(spec)
     poses = dict(part_poses or {pid: p.pose for pid, p in task.parts.items()})
     for pid in task.graph.part_by_id:
         if pid in poses:

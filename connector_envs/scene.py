@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from .gripper import FloatingGripper
-from .model import _frame_z, add_connector, add_part, new_spec, quat
+from .model import _frame_z, add_connector, add_environment, add_part, new_spec, quat
 from .task import Task
 
 #: Weld softness: held 0.03-0.17 mm under 20 N in the recipes measured for this project (DESIGN.md §4).
@@ -93,25 +93,7 @@ def build_model(
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST  # stiff servos and welds
     spec.visual.global_.offwidth, spec.visual.global_.offheight = 640, 480
     world = spec.worldbody
-    world.add_light(
-        name="key", pos=[0.5, -0.8, 1.5], dir=[-0.3, 0.5, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
-    )
-    world.add_light(
-        name="fill",
-        pos=[-0.8, 0.5, 1.0],
-        dir=[0.5, -0.3, -0.6],
-        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-        diffuse=[0.3, 0.3, 0.3],
-    )
-    spec.add_texture(
-        name="sky",
-        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-        rgb1=[0.85, 0.9, 0.97],
-        rgb2=[0.55, 0.62, 0.72],
-        width=64,
-        height=64,
-    )
+    add_environment(spec)
     collision = spec.find_default("collision")
     world.add_geom(
         default=collision,
