@@ -5,7 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
 import mujoco
@@ -53,6 +53,16 @@ SCREW_BUDGET = 600
 #: Contact classes while an operation runs: fixed bodies collide only with held ones, held ones with
 #: fixed ones and the table; parked bodies with nothing.
 FIXED_BITS, HELD_BITS, PARKED_BITS, TABLE_BITS = (1, 2), (2, 1), (0, 0), (0, 2)
+
+
+class Outcome(NamedTuple):
+    """The state of an operation against its ground truth (see :meth:`AssemblyEnv.outcome`)."""
+
+    operation_type: str
+    fastened: bool
+    rotation_error: float
+    translation_error: float
+    success: bool
 
 
 @dataclass
@@ -603,6 +613,14 @@ class AssemblyEnv(gym.Env):
         if not (math.isfinite(value) and value >= 0):
             raise ValueError(f"perturbation must be a finite number >= 0, got {value!r}")
         self.perturbation = float(value)
+
+    def outcome(self) -> Outcome:
+        """Where the current operation stands, from the ground truth: fastened, errors, success."""
+        plan = self._plans[self._k]
+        rot, trans = self._held_error(plan)
+        fastened = all(s == State.FASTENED for s in self._states[self._k].values())
+        success = fastened and rot < self.success_rotation and trans < self.success_translation
+        return Outcome(plan.op.type, fastened, rot, trans, bool(success))
 
     # ---- helpers for oracles and tests ---------------------------------------------------------------
     @property

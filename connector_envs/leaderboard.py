@@ -97,15 +97,17 @@ def run_trial(key: TrialKey, perturbation: float = 0.003) -> TrialRecord:
     while not (terminated or truncated):
         obs, _, terminated, truncated, info = env.step(strategy.act(obs))
         steps += 1
-    truth = env.unwrapped
-    plan = truth._plans[truth._k]
-    rot, trans = truth._held_error(plan)
-    fastened = all(s.name == "FASTENED" for s in truth._states[truth._k].values())
-    success = bool(fastened and rot < truth.success_rotation and trans < truth.success_translation)
+    outcome = env.unwrapped.outcome()  # ground truth, read by the runner, never by the strategy
+    fastened, rot, trans, success = (
+        outcome.fastened,
+        outcome.rotation_error,
+        outcome.translation_error,
+        outcome.success,
+    )
     return TrialRecord(
         key.task,
         key.operation,
-        plan.op.type,
+        outcome.operation_type,
         key.strategy,
         key.seed,
         success,
