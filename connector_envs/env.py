@@ -55,6 +55,15 @@ SCREW_BUDGET = 600
 FIXED_BITS, HELD_BITS, PARKED_BITS, TABLE_BITS = (1, 2), (2, 1), (0, 0), (0, 2)
 
 
+def _rotation_vector(R: np.ndarray) -> np.ndarray:
+    """Axis times angle (rad) of a rotation matrix."""
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, R.ravel())
+    v = np.zeros(3)
+    mujoco.mju_quat2Vel(v, q, 1.0)
+    return v
+
+
 class Outcome(NamedTuple):
     """The state of an operation against its ground truth (see :meth:`AssemblyEnv.outcome`)."""
 
@@ -550,11 +559,7 @@ class AssemblyEnv(gym.Env):
     def _rotation_error_vector(self, plan: _OpPlan) -> np.ndarray:
         """Rotation vector (world) taking the held component's true orientation to its ground truth."""
         actual = body_pose(self.data, self.index.bodies[plan.grasp]).R
-        q = np.zeros(4)
-        mujoco.mju_mat2Quat(q, (self._ground_truth(plan).R @ actual.T).ravel())
-        v = np.zeros(3)
-        mujoco.mju_quat2Vel(v, q, 1.0)
-        return v
+        return _rotation_vector(self._ground_truth(plan).R @ actual.T)
 
     def _true_distance(self, plan: _OpPlan) -> float:
         f, h = plan.pairs[0]
@@ -564,10 +569,7 @@ class AssemblyEnv(gym.Env):
         plan = self._plans[self._k]
         flange = self.gripper.flange_pose(self.data)
         target = self.data.site_xpos[plan.pairs[0][0]]
-        q = np.zeros(4)
-        mujoco.mju_mat2Quat(q, (flange.R @ self._flange_start.T).ravel())
-        rotvec = np.zeros(3)
-        mujoco.mju_quat2Vel(rotvec, q, 1.0)
+        rotvec = _rotation_vector(flange.R @ self._flange_start.T)
         onehot = np.zeros(3)
         onehot[OP_TYPES.index(plan.op.type)] = 1.0
         engaged = float(plan.screw is not None and self._states[self._k][plan.screw] >= State.ENGAGED)

@@ -14,7 +14,7 @@ import numpy as np
 
 from .alignment import Pose, align_graph, connector_poses
 from .graph import AssemblyGraph
-from .parts import rod_vertices
+from .parts import feature_frame, rod_vertices
 from .task import PartAsset, Task
 
 #: Contact parameters of the collision class (wood on wood, stiff contacts for mm-scale clearances).
@@ -130,7 +130,7 @@ def add_part(
             name=f"{part.id}/cyl{i}",
             type=mujoco.mjtGeom.mjGEOM_CYLINDER,
             pos=row[:3].tolist(),
-            quat=quat(_frame_z(row[3:6])),
+            quat=quat(feature_frame(row[3:6])),
             size=[row[6], row[7], 0],
         )
     for i, verts in enumerate(pieces.convex):
@@ -145,7 +145,7 @@ def add_part(
         body.add_site(
             name=f"{part.id}/{a.id}",
             pos=list(a.position),
-            quat=quat(_frame_z(a.normal)),
+            quat=quat(feature_frame(a.normal)),
             size=[0.0025, 0, 0],
             rgba=SITE_RGBA[a.kind],
             group=4,
@@ -222,19 +222,12 @@ def add_connector(
         body.add_site(
             name=f"{instance}/{name}",
             pos=list(pos),
-            quat=quat(_frame_z(normal)),
+            quat=quat(feature_frame(normal)),
             size=[0.0015, 0, 0],
             rgba=(1, 1, 1, 1),
             group=4,
         )
     return body
-
-
-def _frame_z(axis: np.ndarray | tuple[float, ...]) -> np.ndarray:
-    """A rotation whose z axis is ``axis`` (shortest arc from +z)."""
-    from .alignment import shortest_arc
-
-    return shortest_arc([0.0, 0.0, 1.0], np.asarray(axis, dtype=float))
 
 
 def assembled_poses(task: Task) -> tuple[dict[str, Pose], dict[str, Pose]]:

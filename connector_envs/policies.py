@@ -24,7 +24,9 @@ ALIGNED = 0.08e-3
 GAIN = 0.5
 
 
-def _screw_turn(pitch: float) -> np.ndarray:
+def screw_turn(pitch: float) -> np.ndarray:
+    """Turn an engaged screw home: clockwise seen from above at full yaw, descending at its pitch plus a
+    light push."""
     a = np.zeros(6)
     a[5] = -1.0
     a[2] = -(MAX_YAW * pitch / (2 * np.pi)) / MAX_TRANSLATION - 0.1
@@ -48,7 +50,7 @@ class OraclePolicy:
 
     def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
         if obs[22] > 0.5:
-            return _screw_turn(float(info["screw_pitch"]))
+            return screw_turn(float(info["screw_pitch"]))
         a = _approach(np.asarray(info["held_attachment_error"], dtype=float))
         a[3:6] = np.clip(
             GAIN * np.asarray(info["held_rotation_error"]) / np.array([MAX_TILT, MAX_TILT, MAX_YAW]), -1, 1
@@ -65,7 +67,7 @@ class BelievedTargetPolicy:
 
     def act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> np.ndarray:
         if obs[22] > 0.5:
-            return _screw_turn(self.pitch)
+            return screw_turn(self.pitch)
         a = _approach(np.asarray(obs[:3], dtype=float))
         a[3:5] = np.clip(-GAIN * obs[3:5] / MAX_TILT, -1, 1)
         return a

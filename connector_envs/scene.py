@@ -12,7 +12,8 @@ import mujoco
 import numpy as np
 
 from .gripper import FloatingGripper
-from .model import _frame_z, add_connector, add_environment, add_part, new_spec, quat
+from .model import add_connector, add_environment, add_part, new_spec, quat
+from .parts import feature_frame
 from .task import Task
 
 #: Weld softness: held 0.03-0.17 mm under 20 N in the recipes measured for this project (DESIGN.md §4).
@@ -143,7 +144,7 @@ def build_model(
         a1 = task.graph.part_by_id[inst.attachment_1.part].attachment_by_id[inst.attachment_1.point]
         pitch = task.graph.connector_by_id[inst.connector or ""].pitch or 1.0
         slot = parked[inst.attachment_1.part].add_body(
-            name=f"{inst.id}/slot", pos=list(a1.position), quat=quat(_frame_z(a1.normal))
+            name=f"{inst.id}/slot", pos=list(a1.position), quat=quat(feature_frame(a1.normal))
         )
         slot.mass, slot.inertia, slot.explicitinertial, slot.gravcomp = SLOT_MASS, [1e-7] * 3, True, 1.0
         hinge = slot.add_joint(

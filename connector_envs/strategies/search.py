@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from ..env import MAX_TRANSLATION, MAX_YAW
+from ..env import MAX_TRANSLATION
+from ..policies import screw_turn
 
 #: Hover height above the believed target while moving between attempts (m).
 HOVER = 0.001
@@ -70,10 +71,7 @@ class _Base:
         self.inserted = False
 
     def _screw(self) -> np.ndarray:
-        a = np.zeros(6)
-        a[5] = -1.0
-        a[2] = -(MAX_YAW * self.pitch / (2 * np.pi)) / MAX_TRANSLATION - 0.1
-        return a
+        return screw_turn(self.pitch)
 
     @staticmethod
     def _toward(obs: np.ndarray, xy: np.ndarray) -> np.ndarray:
