@@ -87,6 +87,7 @@ def _train_cmd(args: argparse.Namespace) -> int:
         args.hyperparams,
         eval_freq=args.eval_freq,
         vec=args.vec,
+        residual=args.residual,
     )
     print(f"wrote {path} (+ progress.csv, learning_curve.png, checkpoints/)")
     return 0
@@ -195,6 +196,11 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--hyperparams", help="YAML file (default: connector_envs/rl/hyperparams.yml)")
     tr.add_argument("--eval-freq", type=int, default=10_000)
     tr.add_argument("--vec", choices=("dummy", "subproc"), default="dummy")
+    tr.add_argument(
+        "--residual",
+        choices=("random", "grid", "hybrid"),
+        help="train a correction of this scripted strategy's actions (residual RL) instead of a policy alone",
+    )
     tr.add_argument("--out", default="out/train")
     tr.set_defaults(func=_train_cmd)
 

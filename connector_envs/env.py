@@ -604,6 +604,7 @@ class AssemblyEnv(gym.Env):
             "operation_success": dict(self._op_success),
             "screw_progress": self._progress,
             "screw_pitch": self._pitch[self._k],
+            "step_budget": plan.budget,
             "hidden_offset": self._offset.copy(),
             "sim_unstable": self._unstable,
             "reward_terms": terms,

@@ -70,7 +70,7 @@ def _strategy(name: str, seed: int) -> Any:
     if name.startswith("policy:"):
         from .rl.policy import TrainedPolicy
 
-        return TrainedPolicy(name.removeprefix("policy:"))
+        return TrainedPolicy(name.removeprefix("policy:"), seed=seed)
     raise KeyError(f"unknown strategy {name!r}; valid: {', '.join(STRATEGIES)} or policy:PATH/model.zip")
 
 

@@ -30,6 +30,8 @@ def test_wheel_carries_graphs_and_assets(tmp_path):
         "    t = load_task(n); assert t.parts and all(p.visual.is_file() for p in t.parts.values())\n"
         "import connector_envs.strategies, connector_envs.leaderboard, connector_envs.tasks.chair\n"
         "from connector_envs.extraction.pipeline import template; assert 'JSON' in template(1)\n"
+        "from importlib import resources; import connector_envs.rl.inputs\n"
+        "assert 'ppo:' in (resources.files('connector_envs.rl') / 'hyperparams.yml').read_text()\n"
         "print(len(load_task('chair').graph.operations()))\n"
     )
     env = {**os.environ, "PYTHONPATH": str(target)}

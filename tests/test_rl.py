@@ -1,5 +1,6 @@
 """RL baselines: a short training run that saves, reloads and evaluates; deterministic evaluation;
-clear configuration errors."""
+clear configuration errors; the policy inputs (time feature, residual base) are the same in training and
+evaluation, and a zero residual is exactly its base strategy."""
 
 from __future__ import annotations
 
@@ -7,7 +8,12 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from connector_envs.leaderboard import load_records, run_leaderboard
+import numpy as np
+import yaml
+
+from connector_envs.env import AssemblyEnv
+from connector_envs.leaderboard import TrialKey, load_records, run_leaderboard, run_trial
+from connector_envs.rl.inputs import PolicyInputs, PolicyInputWrapper
 from connector_envs.rl.policy import TrainedPolicy
 from connector_envs.rl.train import ConfigError, load_hyperparams, train
 
@@ -63,3 +69,75 @@ def test_configuration_errors_are_clear(tmp_path):
     with pytest.raises(ConfigError, match="valid: Connector/Chair-v0"):
         train("Connector/Table-v0", 0, steps=10, out=tmp_path / "x", progress=False)
     assert load_hyperparams("sac", "Connector/Chair-v0")["batch_size"] == 256
+
+
+@pytest.mark.parametrize(("task", "operation"), [("plane", 1), ("shoe_shelf", 1)])
+def test_zero_residual_is_exactly_the_base_strategy(task, operation):
+    """A residual policy that outputs zeros reproduces the grid search trial for trial (dowel, screw)."""
+    seed = 10_003
+    env = PolicyInputWrapper(
+        AssemblyEnv(task, operation=operation), PolicyInputs(time_feature=True, residual="grid"), seed=seed
+    )
+    obs, _ = env.reset(seed=seed)
+    assert obs.shape == (23 + 1 + 6,) and env.observation_space.contains(obs)
+    steps, done = 0, False
+    while not done:
+        obs, _, terminated, truncated, _ = env.step(np.zeros(6))
+        steps, done = steps + 1, terminated or truncated
+    ours = env.unwrapped.outcome()
+    grid = run_trial(TrialKey(task, operation, "grid", seed))
+    assert (steps, ours.success, ours.translation_error) == (grid.steps, grid.success, grid.translation_error)
+    assert grid.success  # a seed the grid solves, so the comparison covers a whole insertion
+
+
+def test_time_feature_is_the_fraction_of_the_budget_used():
+    env = PolicyInputWrapper(AssemblyEnv("lego_figure", operation=0), PolicyInputs(time_feature=True))
+    obs, info = env.reset(seed=1)
+    assert obs.shape == (24,) and obs[-1] == 0.0
+    budget, seen, done = info["step_budget"], [], False
+    while not done:
+        obs, _, terminated, truncated, _ = env.step(np.zeros(6))  # holds still above the part: never succeeds
+        seen.append(float(obs[-1]))
+        done = terminated or truncated
+    assert truncated and len(seen) == budget == 400
+    np.testing.assert_allclose(seen, np.arange(1, budget + 1) / budget, atol=1e-6)
+
+
+def test_residual_policy_trains_and_evaluates_with_the_same_inputs(tmp_path):
+    path = train(
+        "Connector/Plane-v0",
+        1,
+        "ppo",
+        steps=1024,
+        seed=0,
+        out=tmp_path / "res",
+        eval_freq=10_000,
+        n_eval=1,
+        progress=False,
+        residual="grid",
+    )
+    saved = yaml.safe_load((path.parent / "config.yml").read_text())
+    assert saved["inputs"] == {"time_feature": True, "residual": "grid", "residual_scale": 0.5}
+    assert saved["hyperparams"]["curriculum"] is None  # the residual entry of hyperparams.yml applied
+    policy = TrainedPolicy(path, seed=10_000)
+    assert policy.model.observation_space.shape == (30,)
+    with pytest.raises(RuntimeError, match="reset"):
+        policy.act(np.zeros(23, np.float32))
+    kw = {"tasks": ["plane"], "strategies": [f"policy:{path}", "grid"], "trials": 3, "operations": [1]}
+    run_leaderboard(tmp_path / "lb", progress=False, **kw)
+    records = load_records(tmp_path / "lb" / "trials.jsonl")
+    by = {s: [r.success for r in records if r.strategy == s] for s in kw["strategies"]}
+    assert len(by["grid"]) == 3 and len(by[f"policy:{path}"]) == 3
+    # one PPO update barely moves the near-zero initial correction: the policy still solves what grid solves
+    assert by[f"policy:{path}"] == by["grid"]
+
+
+def test_residual_configuration_errors_are_clear(tmp_path):
+    with pytest.raises(ValueError, match="valid: random, grid, hybrid"):
+        PolicyInputs(residual="spiral")
+    with pytest.raises(ValueError, match="residual_scale"):
+        PolicyInputs(residual="grid", residual_scale=0.0)
+    bad = tmp_path / "bad.yml"
+    bad.write_text("ppo:\n  default:\n    residual_scale: -1\n")
+    with pytest.raises(ConfigError, match="residual_scale"):
+        train("Connector/Plane-v0", 0, hyperparams=bad, steps=10, out=tmp_path / "x", progress=False)

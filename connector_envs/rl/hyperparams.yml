@@ -1,7 +1,10 @@
 # Hyperparameters per algorithm and env id (rl-zoo style). "default" applies to every env id, an env id's
 # own entry overrides it. Keys other than the algorithm's constructor arguments:
 #   n_envs: parallel envs; normalize: VecNormalize observations and rewards;
-#   curriculum: hidden perturbation (m) grown from start to end over the first `fraction` of training.
+#   curriculum: hidden perturbation (m) grown from start to end over the first `fraction` of training;
+#   time_feature: append the fraction of the step budget used to the observation;
+#   residual_scale: with --residual STRATEGY, the env action is clip(base + residual_scale * policy).
+# The "residual" entry applies on top of the others when a residual policy is trained.
 ppo:
   default:
     n_envs: 2
@@ -16,7 +19,14 @@ ppo:
     clip_range: 0.2
     normalize: true
     curriculum: {start: 0.0005, end: 0.003, fraction: 0.5}
+    time_feature: true
     policy_kwargs: {net_arch: [256, 256]}
+  residual:
+    # the base strategy already searches the full 3 mm: no curriculum, and small initial exploration
+    # noise so that the first rollouts are the base strategy's (std 0.2 * scale 0.5 = 0.2 mm per step)
+    curriculum: null
+    residual_scale: 0.5
+    policy_kwargs: {net_arch: [256, 256], log_std_init: -1.6}
 sac:
   default:
     n_envs: 2
@@ -32,3 +42,7 @@ sac:
     normalize: true
     curriculum: {start: 0.0005, end: 0.003, fraction: 0.5}
     policy_kwargs: {net_arch: [256, 256]}
+    time_feature: true
+  residual:
+    curriculum: null
+    residual_scale: 0.5

@@ -8,14 +8,19 @@ from typing import Any
 
 import numpy as np
 
+from .inputs import InputAdapter, PolicyInputs
+
 
 class TrainedPolicy:
     """Acts with a saved model (deterministically), normalising observations with the statistics saved
-    beside it (``vecnormalize.pkl``) when there are any."""
+    beside it (``vecnormalize.pkl``) when there are any, and seeing the env through the
+    :class:`~connector_envs.rl.inputs.PolicyInputs` recorded in ``config.yml`` (time feature, residual
+    base strategy seeded with ``seed``)."""
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, seed: int = 0):
         import pickle
 
+        import yaml
         from stable_baselines3 import PPO, SAC
 
         self.path = Path(path)
@@ -36,15 +41,24 @@ class TrainedPolicy:
             with stats.open("rb") as f:
                 venv = pickle.load(f)
             self.rms, self.clip, self.eps = venv.obs_rms, venv.clip_obs, venv.epsilon
+        config = self.path.parent / "config.yml"
+        saved = yaml.safe_load(config.read_text()) if config.exists() else {}
+        self.inputs = PolicyInputs.from_dict((saved or {}).get("inputs"))
+        self.adapter = InputAdapter(self.inputs, seed)
+        self._started = False
+        self._first: np.ndarray | None = None
 
     def reset(self, obs: np.ndarray, info: Mapping[str, Any]) -> None:
-        pass
+        self._first, self._started = self.adapter.reset(obs, info), True
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        x = np.asarray(obs, dtype=np.float32)
+        if not self._started:
+            raise RuntimeError("call reset(obs, info) before act(obs)")
+        # reset() built the input for the first observation (the base strategy acts once per observation)
+        x, self._first = (self._first, None) if self._first is not None else (self.adapter.observe(obs), None)
         if self.rms is not None:
             x = np.clip((x - self.rms.mean) / np.sqrt(self.rms.var + self.eps), -self.clip, self.clip).astype(
                 np.float32
             )
         action, _ = self.model.predict(x, deterministic=True)
-        return np.asarray(action, dtype=np.float64)
+        return self.adapter.action(np.asarray(action, dtype=np.float64))

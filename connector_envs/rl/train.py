@@ -12,7 +12,11 @@ from typing import Any
 import numpy as np
 import yaml
 
-EXTRA_KEYS = {"n_envs", "normalize", "curriculum"}
+from .inputs import PolicyInputs, PolicyInputWrapper
+
+EXTRA_KEYS = {"n_envs", "normalize", "curriculum", "time_feature", "residual_scale"}
+#: The section of an algorithm's hyperparameters applied on top when training a residual policy.
+RESIDUAL_SECTION = "residual"
 ALGOS = ("ppo", "sac")
 
 
@@ -28,12 +32,15 @@ def _algo_class(algo: str) -> Any:
     return {"ppo": PPO, "sac": SAC}[algo]
 
 
-def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> dict[str, Any]:
-    """The hyperparameters for ``algo`` on ``env_id``: the file's ``default`` updated by the env's entry.
+def load_hyperparams(
+    algo: str, env_id: str, path: str | Path | None = None, residual: bool = False
+) -> dict[str, Any]:
+    """The hyperparameters for ``algo`` on ``env_id``: the file's ``default`` updated by the env's entry
+    and, for a residual policy, by the ``residual`` entry.
 
     Raises:
         ConfigError: unknown algorithm, a key that is neither a constructor argument of the algorithm
-            nor one of ``n_envs``, ``normalize``, ``curriculum``, or a file that is not a YAML mapping.
+            nor one of :data:`EXTRA_KEYS`, or a file that is not a YAML mapping.
     """
     cls = _algo_class(algo)
     text = (
@@ -45,7 +52,11 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
     if not isinstance(data, dict) or not isinstance(data.get(algo, {}), dict):
         raise ConfigError("hyperparameters must be a mapping {algo: {env id or default: {key: value}}}")
     section = data.get(algo, {})
-    params = {**section.get("default", {}), **section.get(env_id, {})}
+    params = {
+        **section.get("default", {}),
+        **section.get(env_id, {}),
+        **(section.get(RESIDUAL_SECTION, {}) if residual else {}),
+    }
     valid = (
         set(inspect.signature(cls.__init__).parameters) - {"self", "env", "_init_setup_model"} | EXTRA_KEYS
     )
@@ -55,26 +66,35 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
     return params
 
 
-def _make_env(env_id: str, operation: int, seed: int, rank: int) -> Any:
+def _make_env(env_id: str, operation: int, seed: int, rank: int, inputs: PolicyInputs) -> Any:
     def make():
         import gymnasium as gym
         from stable_baselines3.common.monitor import Monitor
 
         import connector_envs  # noqa: F401
 
-        env = Monitor(gym.make(env_id, operation=operation), info_keywords=("is_success",))
-        env.reset(seed=seed + 1000 * rank)
+        env_seed = seed + 1000 * rank
+        inner = PolicyInputWrapper(gym.make(env_id, operation=operation), inputs, seed=env_seed)
+        env = Monitor(inner, info_keywords=("is_success",))
+        env.reset(seed=env_seed)
         return env
 
     return make
 
 
-def make_vec_env(env_id: str, operation: int, n_envs: int, seed: int, vec: str = "dummy") -> Any:
-    """``n_envs`` copies of the single-operation env; ``vec`` "dummy" (one process, the fastest here for
-    small n: see docs/benchmarks.md) or "subproc"."""
+def make_vec_env(
+    env_id: str,
+    operation: int,
+    n_envs: int,
+    seed: int,
+    vec: str = "dummy",
+    inputs: PolicyInputs | None = None,
+) -> Any:
+    """``n_envs`` copies of the single-operation env seen through ``inputs``; ``vec`` "dummy" (one process,
+    the fastest here for small n: see docs/benchmarks.md) or "subproc"."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    fns = [_make_env(env_id, operation, seed, i) for i in range(n_envs)]
+    fns = [_make_env(env_id, operation, seed, i, inputs or PolicyInputs()) for i in range(n_envs)]
     return SubprocVecEnv(fns) if vec == "subproc" else DummyVecEnv(fns)
 
 
@@ -145,8 +165,14 @@ def train(
     n_eval: int = 10,
     vec: str = "dummy",
     progress: bool = True,
+    residual: str | None = None,
 ) -> Path:
-    """Train and save ``out/model.zip`` (+ ``vecnormalize.pkl``, ``progress.csv``, ``learning_curve.png``).
+    """Train and save ``out/model.zip`` (+ ``vecnormalize.pkl``, ``progress.csv``, ``learning_curve.png``,
+    ``config.yml`` with the :class:`PolicyInputs` that evaluation rebuilds).
+
+    Args:
+        residual: a scripted strategy (``grid``, ``hybrid``, ``random``) whose actions the policy corrects
+            (:mod:`connector_envs.rl.inputs`); ``None`` trains the policy on its own.
 
     Returns:
         The path of the saved model.
@@ -158,15 +184,23 @@ def train(
 
     if env_id not in connector_envs.ENV_IDS:
         raise ConfigError(f"unknown env {env_id!r}; valid: {', '.join(connector_envs.ENV_IDS)}")
-    params = load_hyperparams(algo, env_id, hyperparams)
+    params = load_hyperparams(algo, env_id, hyperparams, residual=residual is not None)
     cls = _algo_class(algo)
     n_envs = int(params.pop("n_envs", 1))
     normalize = bool(params.pop("normalize", True))
     curriculum = params.pop("curriculum", None)
+    try:
+        inputs = PolicyInputs(
+            time_feature=bool(params.pop("time_feature", False)),
+            residual=residual,
+            residual_scale=float(params.pop("residual_scale", PolicyInputs.residual_scale)),
+        )
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    env = make_vec_env(env_id, operation, n_envs, seed, vec)
-    eval_env = make_vec_env(env_id, operation, 1, seed + 10_000)
+    env = make_vec_env(env_id, operation, n_envs, seed, vec, inputs)
+    eval_env = make_vec_env(env_id, operation, 1, seed + 10_000, inputs=inputs)
     if normalize:
         env = VecNormalize(env, norm_obs=True, norm_reward=True, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
@@ -196,6 +230,7 @@ def train(
                 "steps": steps,
                 "seed": seed,
                 "hyperparams": {**params, "n_envs": n_envs, "normalize": normalize, "curriculum": curriculum},
+                "inputs": inputs.to_dict(),
             }
         )
     )

@@ -9,9 +9,9 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 
-#: What a strategy may know besides the observation: which operation it is doing, and the screw's pitch
-#: from the connector catalogue. Everything else in ``info`` is ground truth.
-PUBLIC_INFO = ("operation", "operation_type", "operation_stage", "screw_pitch")
+#: What a strategy may know besides the observation: which operation it is doing, the screw's pitch from
+#: the connector catalogue and the operation's step budget. Everything else in ``info`` is ground truth.
+PUBLIC_INFO = ("operation", "operation_type", "operation_stage", "screw_pitch", "step_budget")
 
 
 class Strategy(Protocol):

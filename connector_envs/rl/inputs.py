@@ -1,0 +1,120 @@
+"""What a learned policy sees and how its action reaches the env, in one place for training and evaluation.
+
+Two optional additions to the env's 23-d observation:
+
+* a **time feature** (the fraction of the operation's step budget used): a memoryless MLP policy cannot
+  search without knowing how long it has been searching; with it, a deterministic policy can follow a
+  time-parameterised search pattern (Pardo et al., "Time Limits in Reinforcement Learning", 2018).
+* a **residual base**: a scripted strategy (``grid``, ``hybrid`` or ``random``) runs beside the policy, its
+  action is appended to the observation, and the policy's action is a correction added to it,
+  ``clip(base + residual_scale * policy, -1, 1)`` (residual RL: Johannink et al. 2019, Silver et al.
+  2018). With a zero policy output the result is exactly the base strategy.
+
+The base strategy sees what every strategy sees: the observation and :data:`PUBLIC_INFO`.
+:class:`PolicyInputs` is saved in a trained policy's ``config.yml`` so that
+:class:`~connector_envs.rl.policy.TrainedPolicy` rebuilds the same inputs at evaluation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from ..strategies import STRATEGIES, public
+
+
+@dataclass(frozen=True)
+class PolicyInputs:
+    """How observations are extended and actions composed (see the module docstring)."""
+
+    time_feature: bool = False
+    residual: str | None = None
+    residual_scale: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.residual is not None and self.residual not in STRATEGIES:
+            raise ValueError(f"unknown residual base {self.residual!r}; valid: {', '.join(STRATEGIES)}")
+        if not (np.isfinite(self.residual_scale) and self.residual_scale > 0):
+            raise ValueError(f"residual_scale must be a finite number > 0, got {self.residual_scale!r}")
+
+    @property
+    def extra(self) -> int:
+        """How many values are appended to the env's observation."""
+        return int(self.time_feature) + (6 if self.residual else 0)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any] | None) -> PolicyInputs:
+        return cls(**(data or {}))
+
+
+class InputAdapter:
+    """Per-episode state of :class:`PolicyInputs`: call :meth:`reset`, then per step :meth:`observe` on the
+    env's observation and :meth:`action` on the policy's output."""
+
+    def __init__(self, inputs: PolicyInputs, seed: int = 0):
+        self.inputs = inputs
+        self.seed = seed
+        self.episodes = 0
+        self.base: Any = None
+        self.base_action = np.zeros(6)
+        self.t = 0
+        self.budget = 1
+
+    def reset(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
+        """Start an episode (``info`` is cut to the public keys) and return the policy's first input."""
+        info = public(info)
+        self.t, self.budget = 0, max(1, int(info.get("step_budget", 1)))
+        if self.inputs.residual:
+            self.base = STRATEGIES[self.inputs.residual](seed=self.seed + self.episodes)
+            self.base.reset(obs, info)
+        self.episodes += 1
+        return self.observe(obs)
+
+    def observe(self, obs: np.ndarray) -> np.ndarray:
+        parts = [np.asarray(obs, dtype=np.float32)]
+        if self.inputs.time_feature:
+            parts.append(np.array([min(1.0, self.t / self.budget)], dtype=np.float32))
+        if self.inputs.residual:
+            self.base_action = np.asarray(self.base.act(obs), dtype=np.float64)
+            parts.append(self.base_action.astype(np.float32))
+        return np.concatenate(parts)
+
+    def action(self, policy_action: np.ndarray) -> np.ndarray:
+        """The env action for the policy's output (the base's action plus the scaled correction)."""
+        self.t += 1
+        a = np.clip(np.asarray(policy_action, dtype=np.float64), -1.0, 1.0)
+        if self.inputs.residual:
+            a = np.clip(self.base_action + self.inputs.residual_scale * a, -1.0, 1.0)
+        return a
+
+
+class PolicyInputWrapper(gym.Wrapper):
+    """Training-side view of an :class:`AssemblyEnv` through :class:`PolicyInputs` (extended observation
+    space, residual actions). ``info`` passes through unchanged: the reward and the Monitor read it, the
+    base strategy and the policy never do."""
+
+    def __init__(self, env: gym.Env, inputs: PolicyInputs, seed: int = 0):
+        super().__init__(env)
+        self.adapter = InputAdapter(inputs, seed)
+        low, high = env.observation_space.low, env.observation_space.high
+        n = inputs.extra
+        self.observation_space = gym.spaces.Box(
+            np.concatenate([low, -np.ones(n, np.float32)]),
+            np.concatenate([high, np.ones(n, np.float32)]),
+            dtype=np.float32,
+        )
+
+    def reset(self, **kwargs: Any):
+        obs, info = self.env.reset(**kwargs)
+        return self.adapter.reset(obs, info), info
+
+    def step(self, action: Any):
+        obs, reward, terminated, truncated, info = self.env.step(self.adapter.action(action))
+        return self.adapter.observe(obs), reward, terminated, truncated, info
