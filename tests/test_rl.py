@@ -117,10 +117,15 @@ def test_residual_policy_trains_and_evaluates_with_the_same_inputs(tmp_path):
         residual="grid",
     )
     saved = yaml.safe_load((path.parent / "config.yml").read_text())
-    assert saved["inputs"] == {"time_feature": True, "residual": "grid", "residual_scale": 0.5}
+    assert saved["inputs"] == {
+        "time_feature": True,
+        "residual": "grid",
+        "residual_scale": 0.5,
+        "controlled_axes": [0, 1, 2],
+    }
     assert saved["hyperparams"]["curriculum"] is None  # the residual entry of hyperparams.yml applied
     policy = TrainedPolicy(path, seed=10_000)
-    assert policy.model.observation_space.shape == (30,)
+    assert policy.model.observation_space.shape == (30,) and policy.model.action_space.shape == (3,)
     with pytest.raises(RuntimeError, match="reset"):
         policy.act(np.zeros(23, np.float32))
     kw = {"tasks": ["plane"], "strategies": [f"policy:{path}", "grid"], "trials": 3, "operations": [1]}
@@ -137,6 +142,8 @@ def test_residual_configuration_errors_are_clear(tmp_path):
         PolicyInputs(residual="spiral")
     with pytest.raises(ValueError, match="residual_scale"):
         PolicyInputs(residual="grid", residual_scale=0.0)
+    with pytest.raises(ValueError, match="controlled_axes"):
+        PolicyInputs(controlled_axes=(0, 6))
     bad = tmp_path / "bad.yml"
     bad.write_text("ppo:\n  default:\n    residual_scale: -1\n")
     with pytest.raises(ConfigError, match="residual_scale"):

@@ -3,7 +3,8 @@
 #   n_envs: parallel envs; normalize: VecNormalize observations and rewards;
 #   curriculum: hidden perturbation (m) grown from start to end over the first `fraction` of training;
 #   time_feature: append the fraction of the step budget used to the observation;
-#   residual_scale: with --residual STRATEGY, the env action is clip(base + residual_scale * policy).
+#   residual_scale: with --residual STRATEGY, the env action is clip(base + residual_scale * policy);
+#   controlled_axes: the action components the policy sets (0-2 x, y, z; 3-4 roll, pitch; 5 yaw).
 # The "residual" entry applies on top of the others when a residual policy is trained.
 ppo:
   default:
@@ -22,10 +23,12 @@ ppo:
     time_feature: true
     policy_kwargs: {net_arch: [256, 256]}
   residual:
-    # the base strategy already searches the full 3 mm: no curriculum, and small initial exploration
-    # noise so that the first rollouts are the base strategy's (std 0.2 * scale 0.5 = 0.2 mm per step)
+    # the base strategy already searches the full 3 mm: no curriculum; the policy corrects the translation
+    # only, with small initial exploration noise so that the first rollouts succeed about as often as the
+    # base strategy (std 0.2 * scale 0.5 = 0.1 action = 0.2 mm per step)
     curriculum: null
     residual_scale: 0.5
+    controlled_axes: [0, 1, 2]
     policy_kwargs: {net_arch: [256, 256], log_std_init: -1.6}
 sac:
   default:
@@ -46,3 +49,4 @@ sac:
   residual:
     curriculum: null
     residual_scale: 0.5
+    controlled_axes: [0, 1, 2]

@@ -10,6 +10,13 @@ Two optional additions to the env's 23-d observation:
   ``clip(base + residual_scale * policy, -1, 1)`` (residual RL: Johannink et al. 2019, Silver et al.
   2018). With a zero policy output the result is exactly the base strategy.
 
+and one restriction of the action: ``controlled_axes``, the action components (0-2 translation x, y, z,
+3-4 roll, pitch, 5 yaw) the policy sets; the others are 0 (the base strategy's, for a residual policy).
+Exploring all six hurts: yaw noise of a few hundredths of a radian per step adds up over an episode past
+the 0.05 rad success tolerance and jams square tenons (measured on plane operation 8: a residual PPO exploring every axis
+succeeded in none of its first 37 training episodes; the grid search with translation noise of the same
+size, 0.1 action per step, in 5 of 12, without noise in 6 of 12).
+
 The base strategy sees what every strategy sees: the observation and :data:`PUBLIC_INFO`.
 :class:`PolicyInputs` is saved in a trained policy's ``config.yml`` so that
 :class:`~connector_envs.rl.policy.TrainedPolicy` rebuilds the same inputs at evaluation.
@@ -34,8 +41,15 @@ class PolicyInputs:
     time_feature: bool = False
     residual: str | None = None
     residual_scale: float = 0.5
+    controlled_axes: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
 
     def __post_init__(self) -> None:
+        axes = tuple(int(a) for a in self.controlled_axes)
+        if not axes or len(set(axes)) != len(axes) or not all(0 <= a < 6 for a in axes):
+            raise ValueError(
+                f"controlled_axes must be distinct action indices in 0-5, got {self.controlled_axes!r}"
+            )
+        object.__setattr__(self, "controlled_axes", axes)
         if self.residual is not None and self.residual not in STRATEGIES:
             raise ValueError(f"unknown residual base {self.residual!r}; valid: {', '.join(STRATEGIES)}")
         if not (np.isfinite(self.residual_scale) and self.residual_scale > 0):
@@ -47,7 +61,7 @@ class PolicyInputs:
         return int(self.time_feature) + (6 if self.residual else 0)
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        return {**asdict(self), "controlled_axes": list(self.controlled_axes)}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any] | None) -> PolicyInputs:
@@ -87,9 +101,11 @@ class InputAdapter:
         return np.concatenate(parts)
 
     def action(self, policy_action: np.ndarray) -> np.ndarray:
-        """The env action for the policy's output (the base's action plus the scaled correction)."""
+        """The env action for the policy's output on the controlled axes (for a residual policy: the
+        base's action plus the scaled correction)."""
         self.t += 1
-        a = np.clip(np.asarray(policy_action, dtype=np.float64), -1.0, 1.0)
+        a = np.zeros(6)
+        a[list(self.inputs.controlled_axes)] = np.clip(np.asarray(policy_action, dtype=np.float64), -1.0, 1.0)
         if self.inputs.residual:
             a = np.clip(self.base_action + self.inputs.residual_scale * a, -1.0, 1.0)
         return a
@@ -110,6 +126,7 @@ class PolicyInputWrapper(gym.Wrapper):
             np.concatenate([high, np.ones(n, np.float32)]),
             dtype=np.float32,
         )
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (len(inputs.controlled_axes),), dtype=np.float32)
 
     def reset(self, **kwargs: Any):
         obs, info = self.env.reset(**kwargs)

@@ -14,7 +14,7 @@ import yaml
 
 from .inputs import PolicyInputs, PolicyInputWrapper
 
-EXTRA_KEYS = {"n_envs", "normalize", "curriculum", "time_feature", "residual_scale"}
+EXTRA_KEYS = {"n_envs", "normalize", "curriculum", "time_feature", "residual_scale", "controlled_axes"}
 #: The section of an algorithm's hyperparameters applied on top when training a residual policy.
 RESIDUAL_SECTION = "residual"
 ALGOS = ("ppo", "sac")
@@ -194,6 +194,7 @@ def train(
             time_feature=bool(params.pop("time_feature", False)),
             residual=residual,
             residual_scale=float(params.pop("residual_scale", PolicyInputs.residual_scale)),
+            controlled_axes=tuple(params.pop("controlled_axes", PolicyInputs.controlled_axes)),
         )
     except ValueError as e:
         raise ConfigError(str(e)) from None
