@@ -273,7 +273,9 @@ def _run_ray(batches: list[list[TrialKey]], perturbation: float, workers: int, w
 
 
 def aggregate(records: list[TrialRecord]) -> dict[str, Any]:
-    """Success rates: per operation, per task (mean over its operations, as Table 4), per connector type."""
+    """Success rates: per operation, per task (mean over its operations, as Table 4, with the half-width of
+    its 95 % confidence interval, ``1.96 * sqrt(sum p (1 - p) / n) / k`` over the task's k operations of
+    n trials each), per connector type."""
     per_op: dict[tuple[str, str, int], list[bool]] = defaultdict(list)
     per_type: dict[tuple[str, str], list[bool]] = defaultdict(list)
     op_type: dict[tuple[str, int], str] = {}
@@ -282,13 +284,19 @@ def aggregate(records: list[TrialRecord]) -> dict[str, Any]:
         per_type[(r.strategy, r.operation_type)].append(r.success)
         op_type[(r.task, r.operation)] = r.operation_type
     tasks: dict[str, dict[str, float]] = defaultdict(dict)
+    tasks_ci: dict[str, dict[str, float]] = defaultdict(dict)
     by_task: dict[tuple[str, str], list[float]] = defaultdict(list)
+    variance: dict[tuple[str, str], float] = defaultdict(float)
     for (strategy, task, _), v in per_op.items():
-        by_task[(strategy, task)].append(float(np.mean(v)))
+        p = float(np.mean(v))
+        by_task[(strategy, task)].append(p)
+        variance[(strategy, task)] += p * (1 - p) / len(v)
     for (strategy, task), rates in by_task.items():
         tasks[strategy][task] = float(np.mean(rates))
+        tasks_ci[strategy][task] = float(1.96 * np.sqrt(variance[(strategy, task)]) / len(rates))
     return {
         "tasks": {s: dict(sorted(v.items())) for s, v in sorted(tasks.items())},
+        "tasks_ci95": {s: dict(sorted(v.items())) for s, v in sorted(tasks_ci.items())},
         "operations": [
             {
                 "strategy": s,
@@ -310,12 +318,13 @@ def aggregate(records: list[TrialRecord]) -> dict[str, Any]:
 def markdown(board: dict[str, Any]) -> str:
     tasks = [t for t in TASKS if any(t in v for v in board["tasks"].values())]
     lines = ["| strategy | " + " | ".join(TITLES[t] for t in tasks) + " |", "|---|" + "---|" * len(tasks)]
+    ci = board.get("tasks_ci95", {})
     for s, v in board["tasks"].items():
-        lines.append(
-            f"| {s} (connector-envs, MuJoCo) | "
-            + " | ".join(f"{v.get(t, float('nan')):.3f}" for t in tasks)
-            + " |"
-        )
+        cells = [
+            f"{v[t]:.3f} ± {ci[s][t]:.3f}" if t in ci.get(s, {}) else f"{v.get(t, float('nan')):.3f}"
+            for t in tasks
+        ]
+        lines.append(f"| {s} (connector-envs, MuJoCo) | " + " | ".join(cells) + " |")
     for s, v in PAPER_TABLE4.items():
         if s in board["tasks"]:
             lines.append(f"| {s} (paper, Isaac Lab) | " + " | ".join(f"{v[t]:.3f}" for t in tasks) + " |")
@@ -326,8 +335,30 @@ def markdown(board: dict[str, Any]) -> str:
         "",
         f"{board['trials']} trials ({settings.get('trials', '?')} per operation and strategy), perturbation "
         f"{settings.get('perturbation', 0) * 1000:g} mm, seeds from {settings.get('seed', '?')}; "
-        f"{board['wall_time'] / 60:.1f} min of trial time. The paper's rows come from a different simulator.",
+        f"{board['wall_time'] / 60:.1f} min of trial time. The paper's rows come from a different simulator; "
+        "± is the half-width of a 95 % confidence interval.",
     ]
+    return "\n".join(lines) + "\n"
+
+
+def operations_markdown(board: dict[str, Any]) -> str:
+    """Success per operation: one row per (task, operation), one column per strategy."""
+    strategies = sorted({row["strategy"] for row in board["operations"]})
+    cells: dict[tuple[str, int], dict[str, float]] = defaultdict(dict)
+    types: dict[tuple[str, int], str] = {}
+    for row in board["operations"]:
+        cells[(row["task"], row["operation"])][row["strategy"]] = row["success"]
+        types[(row["task"], row["operation"])] = row["type"]
+    order = sorted(cells, key=lambda k: (TASKS.index(k[0]) if k[0] in TASKS else len(TASKS), k[0], k[1]))
+    lines = [
+        "| task | operation | type | " + " | ".join(strategies) + " |",
+        "|---|---|---|" + "---|" * len(strategies),
+    ]
+    for task, op in order:
+        values = " | ".join(
+            f"{cells[(task, op)][s]:.2f}" if s in cells[(task, op)] else "-" for s in strategies
+        )
+        lines.append(f"| {TITLES.get(task, task)} | {op} | {types[(task, op)]} | {values} |")
     return "\n".join(lines) + "\n"
 
 
@@ -347,7 +378,7 @@ def write_outputs(board: dict[str, Any], out: Path) -> None:
                     f"{row['success']:.4f}",
                 ]
             )
-    (out / "leaderboard.md").write_text(markdown(board))
+    (out / "leaderboard.md").write_text(markdown(board) + "\nPer operation:\n\n" + operations_markdown(board))
     plot(board, out / "leaderboard.png")
 
 

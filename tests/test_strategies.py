@@ -8,7 +8,16 @@ import numpy as np
 import pytest
 
 from connector_envs.env import AssemblyEnv
-from connector_envs.leaderboard import TrialKey, load_records, run_leaderboard, run_trial
+from connector_envs.leaderboard import (
+    TrialKey,
+    TrialRecord,
+    aggregate,
+    load_records,
+    markdown,
+    operations_markdown,
+    run_leaderboard,
+    run_trial,
+)
 from connector_envs.strategies import PUBLIC_INFO, STRATEGIES, HideGroundTruth, grid_waypoints
 
 
@@ -138,3 +147,22 @@ def test_ray_backend_gives_the_same_records_as_the_local_one(tmp_path):
 
     assert essence(tmp_path / "ray") == essence(tmp_path / "local")
     assert len(essence(tmp_path / "ray")) == 12
+
+
+def test_aggregate_task_means_and_confidence_intervals():
+    """Two plane operations with 10 trials each: 7/10 and 10/10 -> task mean 0.85, CI half-width
+    1.96 * sqrt(0.7 * 0.3 / 10) / 2 (the certain operation adds no variance)."""
+
+    def rec(op, i, ok):
+        return TrialRecord("plane", op, "dowel", "grid", i, ok, ok, 0.0, 0.0, 10, 0.1, 0.003)
+
+    records = [rec(0, i, i < 7) for i in range(10)] + [rec(1, i, True) for i in range(10)]
+    board = aggregate(records)
+    assert board["tasks"]["grid"]["plane"] == pytest.approx(0.85)
+    assert board["tasks_ci95"]["grid"]["plane"] == pytest.approx(1.96 * np.sqrt(0.021) / 2)
+    assert "0.850 ± 0.142" in markdown(board)
+    table = operations_markdown(board).splitlines()
+    assert table[0] == "| task | operation | type | grid |" and table[2:] == [
+        "| Plane | 0 | dowel | 0.70 |",
+        "| Plane | 1 | dowel | 1.00 |",
+    ]
