@@ -116,7 +116,8 @@ def _callbacks(
             self.bar = tqdm(total=total, desc="train", disable=not progress)
 
         def _on_step(self) -> bool:
-            self.bar.update(self.training_env.num_envs)
+            # on-policy algorithms stop at a rollout boundary, a little past ``total``
+            self.bar.update(max(0, min(self.training_env.num_envs, total - self.bar.n)))
             return True
 
         def _on_training_end(self) -> None:
@@ -282,8 +283,8 @@ def plot_learning_curve(out: Path) -> Path | None:
             ax2.plot(x, y, "--", label=label)
     ax2.set_ylim(0, 1)
     ax2.set_ylabel("success rate")
-    fig.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
+    fig.legend(fontsize=7, loc="lower center", ncol=4, frameon=False)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(out / "learning_curve.png", dpi=120)
     plt.close(fig)
     return out / "learning_curve.png"
