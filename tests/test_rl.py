@@ -69,6 +69,8 @@ def test_configuration_errors_are_clear(tmp_path):
     with pytest.raises(ConfigError, match="valid: Connector/Chair-v0"):
         train("Connector/Table-v0", 0, steps=10, out=tmp_path / "x", progress=False)
     assert load_hyperparams("sac", "Connector/Chair-v0")["batch_size"] == 256
+    with pytest.raises(ConfigError, match="below the leaderboard's 10000"):
+        train("Connector/Plane-v0", 0, seed=10_000, steps=10, out=tmp_path / "x", progress=False)
 
 
 @pytest.mark.parametrize(("task", "operation"), [("plane", 1), ("shoe_shelf", 1)])

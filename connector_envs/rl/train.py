@@ -12,12 +12,18 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ..leaderboard import FIRST_LEADERBOARD_SEED
 from .inputs import PolicyInputs, PolicyInputWrapper
 
 EXTRA_KEYS = {"n_envs", "normalize", "curriculum", "time_feature", "residual_scale", "controlled_axes"}
 #: The section of an algorithm's hyperparameters applied on top when training a residual policy.
 RESIDUAL_SECTION = "residual"
 ALGOS = ("ppo", "sac")
+#: Seeds: training env k draws its episodes from the stream seeded ``seed + SEED_STRIDE * k``, the
+#: evaluation callback from ``EVAL_SEED_BASE + seed``; all below FIRST_LEADERBOARD_SEED.
+SEED_STRIDE = 1000
+MAX_ENVS = 9
+EVAL_SEED_BASE = FIRST_LEADERBOARD_SEED - SEED_STRIDE
 
 
 class ConfigError(ValueError):
@@ -73,7 +79,7 @@ def _make_env(env_id: str, operation: int, seed: int, rank: int, inputs: PolicyI
 
         import connector_envs  # noqa: F401
 
-        env_seed = seed + 1000 * rank
+        env_seed = seed + SEED_STRIDE * rank
         inner = PolicyInputWrapper(gym.make(env_id, operation=operation), inputs, seed=env_seed)
         env = Monitor(inner, info_keywords=("is_success",))
         env.reset(seed=env_seed)
@@ -188,6 +194,13 @@ def train(
     params = load_hyperparams(algo, env_id, hyperparams, residual=residual is not None)
     cls = _algo_class(algo)
     n_envs = int(params.pop("n_envs", 1))
+    # every episode of training and of the evaluation callback comes from seeds the leaderboard never
+    # uses: training streams seed + 1000 * rank, the callback's stream EVAL_SEED_BASE + seed
+    if not (0 <= seed < SEED_STRIDE and 1 <= n_envs <= MAX_ENVS):
+        raise ConfigError(
+            f"seed must be in [0, {SEED_STRIDE}) and n_envs in [1, {MAX_ENVS}] (training and evaluation seeds "
+            f"stay below the leaderboard's {FIRST_LEADERBOARD_SEED}); got seed={seed}, n_envs={n_envs}"
+        )
     normalize = bool(params.pop("normalize", True))
     curriculum = params.pop("curriculum", None)
     try:
@@ -202,7 +215,7 @@ def train(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     env = make_vec_env(env_id, operation, n_envs, seed, vec, inputs)
-    eval_env = make_vec_env(env_id, operation, 1, seed + 10_000, inputs=inputs)
+    eval_env = make_vec_env(env_id, operation, 1, EVAL_SEED_BASE + seed, inputs=inputs)
     if normalize:
         env = VecNormalize(env, norm_obs=True, norm_reward=True, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
