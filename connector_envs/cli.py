@@ -67,6 +67,7 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
         workers=args.workers,
         seed=args.seed,
         backend=args.backend,
+        report_only=args.report_only,
     )
     print()
     print(markdown(board))
@@ -185,6 +186,9 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument("--backend", choices=("process", "thread", "ray"), default="process")
     lb.add_argument("--seed", type=int, default=FIRST_LEADERBOARD_SEED, help="first seed")
     lb.add_argument("--out", default="out/leaderboard", help="output folder (a rerun resumes it)")
+    lb.add_argument(
+        "--report-only", action="store_true", help="run nothing: aggregate the trials already in --out"
+    )
     lb.set_defaults(func=_leaderboard_cmd)
 
     tr = sub.add_parser("train", help="train an RL policy (PPO or SAC) on one operation (needs the rl extra)")

@@ -166,6 +166,7 @@ def run_leaderboard(
     backend: str = "process",
     progress: bool = True,
     operations: Sequence[int] | None = None,
+    report_only: bool = False,
 ) -> dict[str, Any]:
     """Run (or resume) the protocol and write the aggregates; returns the leaderboard dictionary.
 
@@ -178,6 +179,8 @@ def run_leaderboard(
             "ray" (needs ``pip install connector-envs[ray]`` and a running or local Ray).
         seed: First seed.
         operations: Only these operation indices (e.g. the one a trained policy learned).
+        report_only: Run nothing; write the aggregates of the trials already in ``trials.jsonl`` (the
+            number still missing is in ``settings["missing"]`` and in the Markdown).
     """
     from tqdm import tqdm
 
@@ -206,6 +209,8 @@ def run_leaderboard(
             f.write("\n")
     done = {r.key for r in existing if r.perturbation == perturbation}
     todo = [k for k in trial_keys(tasks, strategies, trials, seed, operations) if k not in done]
+    missing = len(todo) if report_only else 0
+    todo = [] if report_only else todo
     # Batches of trials of one operation keep each worker's env cache warm.
     batches: list[list[TrialKey]] = []
     for k in todo:
@@ -246,6 +251,7 @@ def run_leaderboard(
         "trials": trials,
         "perturbation": perturbation,
         "seed": seed,
+        "missing": missing,
     }
     write_outputs(board, out)
     return board
@@ -338,6 +344,8 @@ def markdown(board: dict[str, Any]) -> str:
         f"{board['wall_time'] / 60:.1f} min of trial time. The paper's rows come from a different simulator; "
         "± is the half-width of a 95 % confidence interval.",
     ]
+    if settings.get("missing"):
+        lines.append(f"**Incomplete**: {settings['missing']} trials of these settings have not run yet.")
     return "\n".join(lines) + "\n"
 
 

@@ -110,6 +110,14 @@ def test_interrupted_leaderboard_resumes_to_the_same_trials(tmp_path):
     for name in ("leaderboard.json", "leaderboard.csv", "leaderboard.md", "leaderboard.png"):
         assert (part / name).stat().st_size > 0
     assert json.loads((part / "leaderboard.json").read_text())["trials"] == len(lines)
+    # report-only on a partial file runs nothing and says how much is missing
+    partial = tmp_path / "partial"
+    partial.mkdir()
+    (partial / "trials.jsonl").write_text("\n".join(lines[:5]) + "\n")
+    board = run_leaderboard(partial, report_only=True, **kw)
+    assert board["trials"] == 5 and board["settings"]["missing"] == len(lines) - 5
+    assert len(load_records(partial / "trials.jsonl")) == 5
+    assert f"**Incomplete**: {len(lines) - 5} trials" in (partial / "leaderboard.md").read_text()
 
 
 def test_worker_processes_give_the_same_records_as_one_worker(tmp_path):
