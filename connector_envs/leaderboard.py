@@ -279,27 +279,35 @@ def _run_ray(batches: list[list[TrialKey]], perturbation: float, workers: int, w
 
 
 def aggregate(records: list[TrialRecord]) -> dict[str, Any]:
-    """Success rates: per operation, per task (mean over its operations, as Table 4, with the half-width of
-    its 95 % confidence interval, ``1.96 * sqrt(sum p (1 - p) / n) / k`` over the task's k operations of
-    n trials each), per connector type."""
+    """Success rates: per operation, per task (mean over its operations, as Table 4), per connector type.
+
+    Each task mean comes with the half-width of its 95 % confidence interval, clustered by seed: every
+    operation of a task draws its hidden offset from the same seed, so the operations' outcomes for one
+    seed are correlated. With ``m_s`` the mean success over the operations for seed ``s``, the half-width
+    is ``1.96 * std(m_s) / sqrt(n_seeds)`` (for independent operations this is the binomial
+    ``1.96 * sqrt(sum p (1 - p) / n) / k``).
+    """
     per_op: dict[tuple[str, str, int], list[bool]] = defaultdict(list)
     per_type: dict[tuple[str, str], list[bool]] = defaultdict(list)
+    per_seed: dict[tuple[str, str], dict[int, list[bool]]] = defaultdict(lambda: defaultdict(list))
     op_type: dict[tuple[str, int], str] = {}
     for r in records:
         per_op[(r.strategy, r.task, r.operation)].append(r.success)
         per_type[(r.strategy, r.operation_type)].append(r.success)
+        per_seed[(r.strategy, r.task)][r.seed].append(r.success)
         op_type[(r.task, r.operation)] = r.operation_type
     tasks: dict[str, dict[str, float]] = defaultdict(dict)
     tasks_ci: dict[str, dict[str, float]] = defaultdict(dict)
     by_task: dict[tuple[str, str], list[float]] = defaultdict(list)
-    variance: dict[tuple[str, str], float] = defaultdict(float)
     for (strategy, task, _), v in per_op.items():
-        p = float(np.mean(v))
-        by_task[(strategy, task)].append(p)
-        variance[(strategy, task)] += p * (1 - p) / len(v)
+        by_task[(strategy, task)].append(float(np.mean(v)))
     for (strategy, task), rates in by_task.items():
         tasks[strategy][task] = float(np.mean(rates))
-        tasks_ci[strategy][task] = float(1.96 * np.sqrt(variance[(strategy, task)]) / len(rates))
+        seed_means = [float(np.mean(v)) for v in per_seed[(strategy, task)].values()]
+        n = len(seed_means)
+        tasks_ci[strategy][task] = (
+            float(1.96 * np.std(seed_means, ddof=1) / np.sqrt(n)) if n > 1 else float("nan")
+        )
     return {
         "tasks": {s: dict(sorted(v.items())) for s, v in sorted(tasks.items())},
         "tasks_ci95": {s: dict(sorted(v.items())) for s, v in sorted(tasks_ci.items())},

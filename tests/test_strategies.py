@@ -158,8 +158,9 @@ def test_ray_backend_gives_the_same_records_as_the_local_one(tmp_path):
 
 
 def test_aggregate_task_means_and_confidence_intervals():
-    """Two plane operations with 10 trials each: 7/10 and 10/10 -> task mean 0.85, CI half-width
-    1.96 * sqrt(0.7 * 0.3 / 10) / 2 (the certain operation adds no variance)."""
+    """Two plane operations, 10 seeds each: 7/10 and 10/10 -> task mean 0.85. The interval is clustered by
+    seed (both operations of a seed share its offset): seed means 1.0 (x7) and 0.5 (x3), std 0.2415 ->
+    half-width 1.96 * 0.2415 / sqrt(10) = 0.150."""
 
     def rec(op, i, ok):
         return TrialRecord("plane", op, "dowel", "grid", i, ok, ok, 0.0, 0.0, 10, 0.1, 0.003)
@@ -167,8 +168,11 @@ def test_aggregate_task_means_and_confidence_intervals():
     records = [rec(0, i, i < 7) for i in range(10)] + [rec(1, i, True) for i in range(10)]
     board = aggregate(records)
     assert board["tasks"]["grid"]["plane"] == pytest.approx(0.85)
-    assert board["tasks_ci95"]["grid"]["plane"] == pytest.approx(1.96 * np.sqrt(0.021) / 2)
-    assert "0.850 ± 0.142" in markdown(board)
+    seed_means = [1.0] * 7 + [0.5] * 3
+    assert board["tasks_ci95"]["grid"]["plane"] == pytest.approx(
+        1.96 * np.std(seed_means, ddof=1) / np.sqrt(10)
+    )
+    assert "0.850 ± 0.150" in markdown(board)
     table = operations_markdown(board).splitlines()
     assert table[0] == "| task | operation | type | grid |" and table[2:] == [
         "| Plane | 0 | dowel | 0.70 |",
