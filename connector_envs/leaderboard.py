@@ -98,22 +98,16 @@ def run_trial(key: TrialKey, perturbation: float = 0.003) -> TrialRecord:
         obs, _, terminated, truncated, info = env.step(strategy.act(obs))
         steps += 1
     outcome = env.unwrapped.outcome()  # ground truth, read by the runner, never by the strategy
-    fastened, rot, trans, success = (
-        outcome.fastened,
-        outcome.rotation_error,
-        outcome.translation_error,
-        outcome.success,
-    )
     return TrialRecord(
         key.task,
         key.operation,
         outcome.operation_type,
         key.strategy,
         key.seed,
-        success,
-        fastened,
-        trans,
-        rot,
+        outcome.success,
+        outcome.fastened,
+        outcome.translation_error,
+        outcome.rotation_error,
         steps,
         time.perf_counter() - t0,
         perturbation,
