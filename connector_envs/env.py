@@ -45,6 +45,8 @@ MAX_TILT = 0.02
 MAX_YAW = 0.3
 OP_TYPES = ("mortise_tenon", "dowel", "screw")
 OBS_SIZE = 23
+#: Index of the "screw engaged" flag (0 or 1) in the observation.
+SCREW_ENGAGED = 22
 #: Observation bounds (values are clipped to them): m, rad, N, N m, m/s, rad/s, flags.
 OBS_BOUND = np.array([5.0] * 3 + [np.pi] * 3 + [1000.0] * 6 + [50.0] * 6 + [1.0] * 5, dtype=np.float32)
 #: Step budgets per operation, at the default 20 Hz control.

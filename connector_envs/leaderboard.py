@@ -62,16 +62,32 @@ class TrialRecord:
         return TrialKey(self.task, self.operation, self.strategy, self.seed)
 
 
+def check_strategy_names(names: Sequence[str]) -> None:
+    """Check strategy names before anything runs.
+
+    Raises:
+        KeyError: A name is neither a scripted strategy nor ``policy:PATH`` (the message lists the valid ones).
+        FileNotFoundError: A ``policy:PATH`` names no file.
+    """
+    from .strategies import STRATEGIES
+
+    bad = [n for n in names if n not in STRATEGIES and not n.startswith("policy:")]
+    if bad:
+        raise KeyError(f"unknown strategies {bad}; valid: {', '.join(STRATEGIES)} or policy:PATH/model.zip")
+    absent = [n for n in names if n.startswith("policy:") and not Path(n.removeprefix("policy:")).is_file()]
+    if absent:
+        raise FileNotFoundError(f"no saved model at {[n.removeprefix('policy:') for n in absent]}")
+
+
 def _strategy(name: str, seed: int) -> Any:
     from .strategies import STRATEGIES
 
+    check_strategy_names([name])
     if name in STRATEGIES:
         return STRATEGIES[name](seed=seed)
-    if name.startswith("policy:"):
-        from .rl.policy import TrainedPolicy
+    from .rl.policy import TrainedPolicy
 
-        return TrainedPolicy(name.removeprefix("policy:"), seed=seed)
-    raise KeyError(f"unknown strategy {name!r}; valid: {', '.join(STRATEGIES)} or policy:PATH/model.zip")
+    return TrainedPolicy(name.removeprefix("policy:"), seed=seed)
 
 
 _ENVS: dict[tuple[str, int, float], Any] = {}
@@ -178,14 +194,10 @@ def run_leaderboard(
     """
     from tqdm import tqdm
 
-    from .strategies import STRATEGIES
-
     bad = [t for t in tasks if t not in TASKS]
     if bad:
         raise KeyError(f"unknown tasks {bad}; valid: {', '.join(TASKS)}")
-    bad = [s for s in strategies if s not in STRATEGIES and not s.startswith("policy:")]
-    if bad:
-        raise KeyError(f"unknown strategies {bad}; valid: {', '.join(STRATEGIES)}")
+    check_strategy_names(strategies)
     if trials < 1 or workers < 1:
         raise ValueError("trials and workers must be >= 1")
     if backend not in ("process", "thread", "ray"):

@@ -36,6 +36,19 @@ def test_short_training_saves_everything(trained):
     assert "time/total_timesteps" in header and "train/perturbation" in header  # the curriculum ran
 
 
+def test_a_checkpoint_reloads_with_its_own_statistics_and_the_runs_inputs(trained):
+    """An intermediate checkpoint is a policy too: it finds the observation statistics saved with it (not
+    the final ones) and the run's config.yml one folder up."""
+    checkpoint = sorted((trained.parent / "checkpoints").glob("model_*_steps.zip"))[0]
+    policy, final = TrainedPolicy(checkpoint), TrainedPolicy(trained)
+    assert policy.inputs == final.inputs and policy.inputs.time_feature  # from the run's config.yml
+    assert policy.rms is not None and policy.rms.count < final.rms.count  # statistics of fewer steps
+    env = AssemblyEnv("plane", operation=0)
+    obs, info = env.reset(seed=10_000)
+    policy.reset(obs, info)
+    assert env.action_space.contains(policy.act(obs).astype(np.float32))
+
+
 def test_saved_policy_reloads_and_evaluates_deterministically(trained, tmp_path):
     policy = TrainedPolicy(trained)
     assert policy.rms is not None  # observation statistics came along
@@ -90,6 +103,39 @@ def test_zero_residual_is_exactly_the_base_strategy(task, operation):
     grid = run_trial(TrialKey(task, operation, "grid", seed))
     assert (steps, ours.success, ours.translation_error) == (grid.steps, grid.success, grid.translation_error)
     assert grid.success  # a seed the grid solves, so the comparison covers a whole insertion
+
+
+def _residual_run(inputs: PolicyInputs, seed: int, correction_once_seating: float) -> tuple[int, bool, float, int]:
+    """Plane operation 1 with a zero correction during the search and random corrections of the given size
+    once the base strategy has the part going in; returns (steps, success, translation error, steps with the
+    base seating)."""
+    env = PolicyInputWrapper(AssemblyEnv("plane", operation=1), inputs, seed=seed)
+    env.reset(seed=seed)
+    rng = np.random.default_rng(0)
+    steps, seating, done = 0, 0, False
+    while not done:
+        if env.adapter.base_is_seating:
+            action, seating = rng.uniform(-correction_once_seating, correction_once_seating, 3), seating + 1
+        else:
+            action = np.zeros(3)
+        _, _, terminated, truncated, _ = env.step(action)
+        steps, done = steps + 1, terminated or truncated
+    outcome = env.unwrapped.outcome()
+    return steps, outcome.success, outcome.translation_error, seating
+
+
+def test_residual_until_inserted_leaves_the_seating_to_the_base_strategy():
+    """Once the grid search has the dowel going in, a gated correction has no effect: the trial is the grid's
+    own, even with full-size random corrections; without the gate the same corrections change the seating."""
+    seed = 10_003
+    grid = run_trial(TrialKey("plane", 1, "grid", seed))
+    gated = PolicyInputs(residual="grid", controlled_axes=(0, 1, 2), residual_until_inserted=True, residual_scale=1.0)
+    steps, success, error, seating = _residual_run(gated, seed, correction_once_seating=1.0)
+    assert seating > 0 and grid.success
+    assert (steps, success, error) == (grid.steps, grid.success, grid.translation_error)
+    ungated = PolicyInputs(residual="grid", controlled_axes=(0, 1, 2), residual_scale=1.0)
+    steps, success, error, seating = _residual_run(ungated, seed, correction_once_seating=1.0)
+    assert seating > 0 and (steps, error) != (grid.steps, grid.translation_error)
 
 
 def test_time_feature_is_the_fraction_of_the_budget_used():

@@ -4,7 +4,8 @@
 #   curriculum: hidden perturbation (m) grown from start to end over the first `fraction` of training;
 #   time_feature: append the fraction of the step budget used to the observation;
 #   residual_scale: with --residual STRATEGY, the env action is clip(base + residual_scale * policy);
-#   controlled_axes: the action components the policy sets (0-2 x, y, z; 3-4 roll, pitch; 5 yaw).
+#   controlled_axes: the action components the policy sets (0-2 x, y, z; 3-4 roll, pitch; 5 yaw);
+#   residual_until_inserted: the correction stops once the base strategy has the part going in.
 # The "residual" entry applies on top of the others when a residual policy is trained.
 ppo:
   default:
@@ -25,10 +26,12 @@ ppo:
   residual:
     # the base strategy already searches the full 3 mm: no curriculum; the policy corrects the translation
     # only, with small initial exploration noise so that the first rollouts succeed about as often as the
-    # base strategy (std 0.2 * scale 0.5 = 0.1 action = 0.2 mm per step)
+    # base strategy (std 0.2 * scale 0.5 = 0.1 action = 0.2 mm per step); once the base has the part going
+    # in, it seats it unchanged (residual_until_inserted)
     curriculum: null
     residual_scale: 0.5
     controlled_axes: [0, 1, 2]
+    residual_until_inserted: true
     policy_kwargs: {net_arch: [256, 256], log_std_init: -1.6}
 sac:
   default:
@@ -50,3 +53,4 @@ sac:
     curriculum: null
     residual_scale: 0.5
     controlled_axes: [0, 1, 2]
+    residual_until_inserted: true

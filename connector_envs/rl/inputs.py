@@ -8,7 +8,10 @@ Two optional additions to the env's 23-d observation:
 * a **residual base**: a scripted strategy (``grid``, ``hybrid`` or ``random``) runs beside the policy, its
   action is appended to the observation, and the policy's action is a correction added to it,
   ``clip(base + residual_scale * policy, -1, 1)`` (residual RL: Johannink et al. 2019, Silver et al.
-  2018). With a zero policy output the result is exactly the base strategy.
+  2018). With a zero policy output the result is exactly the base strategy. With
+  ``residual_until_inserted`` the correction stops counting once the base strategy has detected that the
+  part went in (or a screw has engaged): the base then seats the part and turns the screw unchanged, so a
+  correction learned for the search cannot push a part that is already seating off its tolerance.
 
 and one restriction of the action: ``controlled_axes``, the action components (0-2 translation x, y, z,
 3-4 roll, pitch, 5 yaw) the policy sets; the others are 0 (the base strategy's, for a residual policy).
@@ -31,6 +34,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ..env import OBS_SIZE, SCREW_ENGAGED
 from ..strategies import STRATEGIES, public
 
 
@@ -42,6 +46,7 @@ class PolicyInputs:
     residual: str | None = None
     residual_scale: float = 0.5
     controlled_axes: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
+    residual_until_inserted: bool = False
 
     def __post_init__(self) -> None:
         axes = tuple(int(a) for a in self.controlled_axes)
@@ -78,6 +83,7 @@ class InputAdapter:
         self.episodes = 0
         self.base: Any = None
         self.base_action = np.zeros(6)
+        self.last_obs = np.zeros(OBS_SIZE)
         self.t = 0
         self.budget = 1
 
@@ -92,6 +98,7 @@ class InputAdapter:
         return self.observe(obs)
 
     def observe(self, obs: np.ndarray) -> np.ndarray:
+        self.last_obs = np.asarray(obs)
         parts = [np.asarray(obs, dtype=np.float32)]
         if self.inputs.time_feature:
             parts.append(np.array([min(1.0, self.t / self.budget)], dtype=np.float32))
@@ -107,8 +114,15 @@ class InputAdapter:
         a = np.zeros(6)
         a[list(self.inputs.controlled_axes)] = np.clip(np.asarray(policy_action, dtype=np.float64), -1.0, 1.0)
         if self.inputs.residual:
+            if self.inputs.residual_until_inserted and self.base_is_seating:
+                return self.base_action.copy()
             a = np.clip(self.base_action + self.inputs.residual_scale * a, -1.0, 1.0)
         return a
+
+    @property
+    def base_is_seating(self) -> bool:
+        """The base strategy has detected that the held part went in, or its screw has engaged."""
+        return bool(self.base is not None and (self.base.inserted or self.last_obs[SCREW_ENGAGED] > 0.5))
 
 
 class PolicyInputWrapper(gym.Wrapper):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -11,11 +12,26 @@ import numpy as np
 from .inputs import InputAdapter, PolicyInputs
 
 
+_CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
+
+
+def normalization_stats_for(model: Path) -> Path | None:
+    """The observation statistics saved with ``model``: ``vecnormalize.pkl`` beside a final or best model,
+    ``PREFIX_vecnormalize_N_steps.pkl`` beside a checkpoint ``PREFIX_N_steps.zip``; None when there are none."""
+    m = _CHECKPOINT.match(model.name)
+    if m:
+        stats = model.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps.pkl")
+        return stats if stats.exists() else None
+    stats = model.parent / "vecnormalize.pkl"
+    return stats if stats.exists() else None
+
+
 class TrainedPolicy:
     """Acts with a saved model (deterministically), normalising observations with the statistics saved
-    beside it (``vecnormalize.pkl``) when there are any, and seeing the env through the
-    :class:`~connector_envs.rl.inputs.PolicyInputs` recorded in ``config.yml`` (time feature, residual
-    base strategy seeded with ``seed``)."""
+    beside it (:func:`normalization_stats_for`) when there are any, and seeing the env through the
+    :class:`~connector_envs.rl.inputs.PolicyInputs` recorded in the run's ``config.yml`` (time feature,
+    residual base strategy seeded with ``seed``). ``path`` may be a run's ``model.zip`` or
+    ``best_model.zip`` or one of its ``checkpoints/model_N_steps.zip``."""
 
     def __init__(self, path: str | Path, seed: int = 0):
         import pickle
@@ -35,14 +51,14 @@ class TrainedPolicy:
                 continue
         else:  # pragma: no cover
             raise ValueError(f"{self.path} is neither a PPO nor a SAC model")
-        stats = self.path.parent / "vecnormalize.pkl"
+        stats = normalization_stats_for(self.path)
         self.rms = None
-        if stats.exists():
+        if stats is not None:
             with stats.open("rb") as f:
                 venv = pickle.load(f)
             self.rms, self.clip, self.eps = venv.obs_rms, venv.clip_obs, venv.epsilon
-        config = self.path.parent / "config.yml"
-        saved = yaml.safe_load(config.read_text()) if config.exists() else {}
+        configs = [d / "config.yml" for d in (self.path.parent, self.path.parent.parent) if (d / "config.yml").exists()]
+        saved = yaml.safe_load(configs[0].read_text()) if configs else {}
         self.inputs = PolicyInputs.from_dict((saved or {}).get("inputs"))
         self.adapter = InputAdapter(self.inputs, seed)
         self._started = False

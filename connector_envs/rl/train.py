@@ -15,7 +15,15 @@ import yaml
 from ..leaderboard import FIRST_LEADERBOARD_SEED
 from .inputs import PolicyInputs, PolicyInputWrapper
 
-EXTRA_KEYS = {"n_envs", "normalize", "curriculum", "time_feature", "residual_scale", "controlled_axes"}
+EXTRA_KEYS = {
+    "n_envs",
+    "normalize",
+    "curriculum",
+    "time_feature",
+    "residual_scale",
+    "controlled_axes",
+    "residual_until_inserted",
+}
 #: The section of an algorithm's hyperparameters applied on top when training a residual policy.
 RESIDUAL_SECTION = "residual"
 ALGOS = ("ppo", "sac")
@@ -142,7 +150,10 @@ def _callbacks(
 
     cbs: list[Any] = [
         Progress(),
-        CheckpointCallback(max(eval_freq, 1000), str(out / "checkpoints"), name_prefix="model"),
+        # checkpoints/model_N_steps.zip beside model_vecnormalize_N_steps.pkl (TrainedPolicy finds both)
+        CheckpointCallback(
+            max(eval_freq, 1000), str(out / "checkpoints"), name_prefix="model", save_vecnormalize=True
+        ),
     ]
     if curriculum:
         cbs.append(Curriculum())
@@ -209,6 +220,7 @@ def train(
             residual=residual,
             residual_scale=float(params.pop("residual_scale", PolicyInputs.residual_scale)),
             controlled_axes=tuple(params.pop("controlled_axes", PolicyInputs.controlled_axes)),
+            residual_until_inserted=bool(params.pop("residual_until_inserted", False)),
         )
     except ValueError as e:
         raise ConfigError(str(e)) from None
@@ -232,10 +244,7 @@ def train(
                 return True
 
         callbacks.insert(0, ShareStats())
-    model.learn(total_timesteps=steps, callback=callbacks)
-    model.save(out / "model.zip")
-    if normalize:
-        env.save(str(out / "vecnormalize.pkl"))
+    # written first, so that checkpoints of a run that is stopped early can be evaluated
     (out / "config.yml").write_text(
         yaml.safe_dump(
             {
@@ -249,6 +258,10 @@ def train(
             }
         )
     )
+    model.learn(total_timesteps=steps, callback=callbacks)
+    model.save(out / "model.zip")
+    if normalize:
+        env.save(str(out / "vecnormalize.pkl"))
     plot_learning_curve(out)
     env.close()
     eval_env.close()

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..env import MAX_TRANSLATION
+from ..env import MAX_TRANSLATION, SCREW_ENGAGED
 from ..policies import screw_turn
 
 #: Hover height above the believed target while moving between attempts (m).
@@ -108,7 +108,7 @@ class RandomSearch(_Base):
         self.xy = np.zeros(2)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        if obs[22] > 0.5:
+        if obs[SCREW_ENGAGED] > 0.5:
             return self._screw()
         a = np.zeros(6)
         d = float(np.linalg.norm(obs[:3]))
@@ -153,7 +153,7 @@ class GridSearch(_Base):
         return 0.0 if self.surface is None else self.surface - float(obs[2])
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        if obs[22] > 0.5:
+        if obs[SCREW_ENGAGED] > 0.5:
             return self._screw()
         a = np.zeros(6)
         if self._check_inserted(obs):
