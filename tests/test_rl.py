@@ -105,7 +105,9 @@ def test_zero_residual_is_exactly_the_base_strategy(task, operation):
     assert grid.success  # a seed the grid solves, so the comparison covers a whole insertion
 
 
-def _residual_run(inputs: PolicyInputs, seed: int, correction_once_seating: float) -> tuple[int, bool, float, int]:
+def _residual_run(
+    inputs: PolicyInputs, seed: int, correction_once_seating: float
+) -> tuple[int, bool, float, int]:
     """Plane operation 1 with a zero correction during the search and random corrections of the given size
     once the base strategy has the part going in; returns (steps, success, translation error, steps with the
     base seating)."""
@@ -129,7 +131,9 @@ def test_residual_until_inserted_leaves_the_seating_to_the_base_strategy():
     own, even with full-size random corrections; without the gate the same corrections change the seating."""
     seed = 10_003
     grid = run_trial(TrialKey("plane", 1, "grid", seed))
-    gated = PolicyInputs(residual="grid", controlled_axes=(0, 1, 2), residual_until_inserted=True, residual_scale=1.0)
+    gated = PolicyInputs(
+        residual="grid", controlled_axes=(0, 1, 2), residual_until_inserted=True, residual_scale=1.0
+    )
     steps, success, error, seating = _residual_run(gated, seed, correction_once_seating=1.0)
     assert seating > 0 and grid.success
     assert (steps, success, error) == (grid.steps, grid.success, grid.translation_error)
@@ -170,6 +174,7 @@ def test_residual_policy_trains_and_evaluates_with_the_same_inputs(tmp_path):
         "residual": "grid",
         "residual_scale": 0.5,
         "controlled_axes": [0, 1, 2],
+        "residual_until_inserted": True,
     }
     assert saved["hyperparams"]["curriculum"] is None  # the residual entry of hyperparams.yml applied
     policy = TrainedPolicy(path, seed=10_000)

@@ -11,7 +11,6 @@ import numpy as np
 
 from .inputs import InputAdapter, PolicyInputs
 
-
 _CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
 
 
@@ -57,7 +56,11 @@ class TrainedPolicy:
             with stats.open("rb") as f:
                 venv = pickle.load(f)
             self.rms, self.clip, self.eps = venv.obs_rms, venv.clip_obs, venv.epsilon
-        configs = [d / "config.yml" for d in (self.path.parent, self.path.parent.parent) if (d / "config.yml").exists()]
+        configs = [
+            d / "config.yml"
+            for d in (self.path.parent, self.path.parent.parent)
+            if (d / "config.yml").exists()
+        ]
         saved = yaml.safe_load(configs[0].read_text()) if configs else {}
         self.inputs = PolicyInputs.from_dict((saved or {}).get("inputs"))
         self.adapter = InputAdapter(self.inputs, seed)
