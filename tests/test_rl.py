@@ -47,6 +47,9 @@ def test_a_checkpoint_reloads_with_its_own_statistics_and_the_runs_inputs(traine
     obs, info = env.reset(seed=10_000)
     policy.reset(obs, info)
     assert env.action_space.contains(policy.act(obs).astype(np.float32))
+    best = TrainedPolicy(trained.parent / "best_model.zip")  # the callback's pick, with its own statistics
+    assert (trained.parent / "best_model_vecnormalize.pkl").exists()
+    assert best.rms is not None and best.rms.count < final.rms.count
 
 
 def test_saved_policy_reloads_and_evaluates_deterministically(trained, tmp_path):

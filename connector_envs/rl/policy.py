@@ -15,14 +15,18 @@ _CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
 
 
 def normalization_stats_for(model: Path) -> Path | None:
-    """The observation statistics saved with ``model``: ``vecnormalize.pkl`` beside a final or best model,
-    ``PREFIX_vecnormalize_N_steps.pkl`` beside a checkpoint ``PREFIX_N_steps.zip``; None when there are none."""
+    """The observation statistics saved with ``model``: ``PREFIX_vecnormalize_N_steps.pkl`` beside a
+    checkpoint ``PREFIX_N_steps.zip``, ``best_model_vecnormalize.pkl`` beside the evaluation callback's
+    ``best_model.zip`` (the statistics it was evaluated with), otherwise the run's final
+    ``vecnormalize.pkl``; None when there are none."""
     m = _CHECKPOINT.match(model.name)
     if m:
         stats = model.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps.pkl")
         return stats if stats.exists() else None
-    stats = model.parent / "vecnormalize.pkl"
-    return stats if stats.exists() else None
+    for stats in (model.with_name(f"{model.stem}_vecnormalize.pkl"), model.parent / "vecnormalize.pkl"):
+        if stats.exists():
+            return stats
+    return None
 
 
 class TrainedPolicy:

@@ -157,6 +157,16 @@ def _callbacks(
     ]
     if curriculum:
         cbs.append(Curriculum())
+
+    class SaveBestStats(BaseCallback):
+        """best_model.zip gets the observation statistics it was evaluated with (best_model_vecnormalize.pkl)."""
+
+        def _on_step(self) -> bool:
+            vec = self.model.get_vec_normalize_env()
+            if vec is not None:
+                vec.save(str(out / "best_model_vecnormalize.pkl"))
+            return True
+
     if eval_env is not None:
         cbs.append(
             EvalCallback(
@@ -166,6 +176,7 @@ def _callbacks(
                 best_model_save_path=str(out),
                 log_path=str(out / "eval"),
                 deterministic=True,
+                callback_on_new_best=SaveBestStats(),
             )
         )
     return cbs
