@@ -28,7 +28,7 @@ The base strategy sees what every strategy sees: the observation and :data:`PUBL
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import gymnasium as gym
@@ -49,6 +49,10 @@ class PolicyInputs:
     residual_until_inserted: bool = False
 
     def __post_init__(self) -> None:
+        # values from YAML arrive as plain scalars and lists
+        object.__setattr__(self, "time_feature", bool(self.time_feature))
+        object.__setattr__(self, "residual_until_inserted", bool(self.residual_until_inserted))
+        object.__setattr__(self, "residual_scale", float(self.residual_scale))
         axes = tuple(int(a) for a in self.controlled_axes)
         if not axes or len(set(axes)) != len(axes) or not all(0 <= a < 6 for a in axes):
             raise ValueError(
@@ -71,6 +75,10 @@ class PolicyInputs:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any] | None) -> PolicyInputs:
         return cls(**(data or {}))
+
+
+#: The :class:`PolicyInputs` fields a hyperparameter file sets (the residual base comes from ``--residual``).
+HYPERPARAMETER_INPUTS = frozenset(f.name for f in fields(PolicyInputs)) - {"residual"}
 
 
 class InputAdapter:

@@ -13,17 +13,9 @@ import numpy as np
 import yaml
 
 from ..leaderboard import FIRST_LEADERBOARD_SEED
-from .inputs import PolicyInputs, PolicyInputWrapper
+from .inputs import HYPERPARAMETER_INPUTS, PolicyInputs, PolicyInputWrapper
 
-EXTRA_KEYS = {
-    "n_envs",
-    "normalize",
-    "curriculum",
-    "time_feature",
-    "residual_scale",
-    "controlled_axes",
-    "residual_until_inserted",
-}
+EXTRA_KEYS = {"n_envs", "normalize", "curriculum"} | HYPERPARAMETER_INPUTS
 #: The section of an algorithm's hyperparameters applied on top when training a residual policy.
 RESIDUAL_SECTION = "residual"
 ALGOS = ("ppo", "sac")
@@ -227,13 +219,9 @@ def train(
     curriculum = params.pop("curriculum", None)
     try:
         inputs = PolicyInputs(
-            time_feature=bool(params.pop("time_feature", False)),
-            residual=residual,
-            residual_scale=float(params.pop("residual_scale", PolicyInputs.residual_scale)),
-            controlled_axes=tuple(params.pop("controlled_axes", PolicyInputs.controlled_axes)),
-            residual_until_inserted=bool(params.pop("residual_until_inserted", False)),
+            residual=residual, **{k: params.pop(k) for k in HYPERPARAMETER_INPUTS if k in params}
         )
-    except ValueError as e:
+    except (TypeError, ValueError) as e:
         raise ConfigError(str(e)) from None
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
