@@ -55,6 +55,17 @@ def _render_tasks_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_reuse_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--reuse",
+        nargs="+",
+        default=[],
+        metavar="TRIALS_JSONL",
+        help="copy matching trials from these records instead of running them again "
+        "(e.g. results/leaderboard-full/trials.jsonl for the scripted rows)",
+    )
+
+
 def _leaderboard_cmd(args: argparse.Namespace) -> int:
     from .leaderboard import markdown, run_leaderboard
 
@@ -68,6 +79,7 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
         seed=args.seed,
         backend=args.backend,
         report_only=args.report_only,
+        reuse=args.reuse,
     )
     print()
     print(markdown(board))
@@ -87,6 +99,7 @@ def _train_cmd(args: argparse.Namespace) -> int:
         args.out,
         args.hyperparams,
         eval_freq=args.eval_freq,
+        n_eval=args.eval_episodes,
         vec=args.vec,
         residual=args.residual,
     )
@@ -109,6 +122,7 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
         trials=args.trials,
         workers=args.workers,
         operations=[args.operation],
+        reuse=args.reuse,
     )
     print(markdown(board))
     return 0
@@ -189,6 +203,7 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument(
         "--report-only", action="store_true", help="run nothing: aggregate the trials already in --out"
     )
+    _add_reuse_argument(lb)
     lb.set_defaults(func=_leaderboard_cmd)
 
     tr = sub.add_parser("train", help="train an RL policy (PPO or SAC) on one operation (needs the rl extra)")
@@ -198,7 +213,10 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--steps", type=int, default=200_000)
     tr.add_argument("--seed", type=int, default=0)
     tr.add_argument("--hyperparams", help="YAML file (default: connector_envs/rl/hyperparams.yml)")
-    tr.add_argument("--eval-freq", type=int, default=10_000)
+    tr.add_argument("--eval-freq", type=int, default=10_000, help="env steps between callback evaluations")
+    tr.add_argument(
+        "--eval-episodes", type=int, default=10, help="episodes per callback evaluation (seeds below 10 000)"
+    )
     tr.add_argument("--vec", choices=("dummy", "subproc"), default="dummy")
     tr.add_argument(
         "--residual",
@@ -216,6 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
     evp.add_argument("--workers", type=int, default=1)
     evp.add_argument("--compare", nargs="*", default=["grid"], help="scripted strategies to run beside it")
     evp.add_argument("--out", default="out/evaluate")
+    _add_reuse_argument(evp)
     evp.set_defaults(func=_evaluate_cmd)
 
     ev = sub.add_parser("extraction-eval", help="Table 1: Set / Pair matching of predicted connections")

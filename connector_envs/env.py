@@ -52,6 +52,8 @@ OBS_BOUND = np.array([5.0] * 3 + [np.pi] * 3 + [1000.0] * 6 + [50.0] * 6 + [1.0]
 #: Step budgets per operation, at the default 20 Hz control.
 INSERTION_BUDGET = 400
 SCREW_BUDGET = 600
+#: Default weight of the dense distance reward: -1 per cm of distance to the target, per step.
+DISTANCE_WEIGHT = 100.0
 #: Contact classes while an operation runs: fixed bodies collide only with held ones, held ones with
 #: fixed ones and the table; parked bodies with nothing.
 FIXED_BITS, HELD_BITS, PARKED_BITS, TABLE_BITS = (1, 2), (2, 1), (0, 0), (0, 2)
@@ -120,9 +122,12 @@ class AssemblyEnv(gym.Env):
     | 22 | screw engaged (0 or 1) |
 
     ## Rewards
-    ``-dist/0.01 - rot_err + 5 * d(screw progress) + 2 on fastening + 10 on success``, where ``dist`` is the
-    true distance of the held attachment to its target and ``rot_err`` the held component's rotation error.
-    The terms are in ``info["reward_terms"]``.
+    ``-distance_weight * dist - rot_err - time_penalty + 5 * d(screw progress) + 2 on fastening + 10 on
+    success``, where ``dist`` is the true distance (m) of the held attachment to its target and ``rot_err``
+    the held component's rotation error (rad). The defaults (``distance_weight`` 100 per m, i.e. -1 per cm,
+    ``time_penalty`` 0) give a dense reward; ``distance_weight=0`` with a ``time_penalty`` gives one that
+    only counts steps until success (the RL baselines' residual policies use it, docs/rl.md). The terms
+    are in ``info["reward_terms"]``.
 
     ## Starting State
     The held component starts ``start_height`` (2 cm; screws: their length + 2 cm, so the tip is 2 cm above
@@ -140,7 +145,8 @@ class AssemblyEnv(gym.Env):
     ## Arguments
     ``task``, ``operation``, ``perturbation`` (m), ``rotation_perturbation`` (rad, about the vertical),
     ``start_height`` (m), ``timestep`` (s), ``control_frequency`` (Hz), ``insertion_budget``,
-    ``screw_budget`` (steps), ``success_rotation`` (rad), ``success_translation`` (m), ``render_mode``
+    ``screw_budget`` (steps), ``success_rotation`` (rad), ``success_translation`` (m), ``distance_weight``
+    (reward per m of distance), ``time_penalty`` (reward per step), ``render_mode``
     (``"rgb_array"`` or ``"human"``), ``width``, ``height``.
 
     ## Version History
@@ -162,6 +168,8 @@ class AssemblyEnv(gym.Env):
         screw_budget: int = SCREW_BUDGET,
         success_rotation: float = SUCCESS_ROTATION,
         success_translation: float = SUCCESS_TRANSLATION,
+        distance_weight: float = DISTANCE_WEIGHT,
+        time_penalty: float = 0.0,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 360,
@@ -182,6 +190,8 @@ class AssemblyEnv(gym.Env):
             ("perturbation", perturbation),
             ("rotation_perturbation", rotation_perturbation),
             ("start_height", start_height),
+            ("distance_weight", distance_weight),
+            ("time_penalty", time_penalty),
         ):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -209,6 +219,7 @@ class AssemblyEnv(gym.Env):
         self.operation = None if operation is None else int(operation)
         self.perturbation, self.rotation_perturbation = float(perturbation), float(rotation_perturbation)
         self.start_height = float(start_height)
+        self.distance_weight, self.time_penalty = float(distance_weight), float(time_penalty)
         self.frame_skip = frame_skip
         self.success_rotation, self.success_translation = float(success_rotation), float(success_translation)
         self.render_mode, self.width, self.height = render_mode, width, height
@@ -443,7 +454,7 @@ class AssemblyEnv(gym.Env):
         if int(self.data.warning.number.sum()) > warnings_before or not np.all(np.isfinite(self.data.qpos)):
             self._unstable = True
             info = self._info(
-                {"dist": 0.0, "rotation": 0.0, "progress": 0.0, "fastened": 0.0, "success": 0.0}
+                {"dist": 0.0, "rotation": 0.0, "time": 0.0, "progress": 0.0, "fastened": 0.0, "success": 0.0}
             )
             return np.zeros(OBS_SIZE, dtype=np.float32), 0.0, False, True, info
         rot_err, trans_err = self._held_error(plan)  # welding below does not move anything
@@ -451,8 +462,9 @@ class AssemblyEnv(gym.Env):
         done = all(s == State.FASTENED for s in self._states[self._k].values())
         success = done and rot_err < self.success_rotation and trans_err < self.success_translation
         terms = {
-            "dist": -self._true_distance(plan) / 0.01,
+            "dist": -self.distance_weight * self._true_distance(plan),
             "rotation": -rot_err,
+            "time": -self.time_penalty,
             "progress": 5.0 * (self._progress - self._last_progress),
             "fastened": 2.0 if fastened_now else 0.0,
             "success": 10.0 if success else 0.0,

@@ -177,6 +177,7 @@ def run_leaderboard(
     progress: bool = True,
     operations: Sequence[int] | None = None,
     report_only: bool = False,
+    reuse: Sequence[Path] = (),
 ) -> dict[str, Any]:
     """Run (or resume) the protocol and write the aggregates; returns the leaderboard dictionary.
 
@@ -191,6 +192,14 @@ def run_leaderboard(
         operations: Only these operation indices (e.g. the one a trained policy learned).
         report_only: Run nothing; write the aggregates of the trials already in ``trials.jsonl`` (the
             number still missing is in ``settings["missing"]`` and in the Markdown).
+        reuse: Other ``trials.jsonl`` files whose records of the wanted trials (same task, operation,
+            strategy, seed and perturbation) are copied into ``out`` instead of being run again, e.g. the
+            scripted rows of a full protocol run beside a new policy. Trials are deterministic for a seed,
+            so this is exact as long as the strategies and the simulation have not changed since; how many
+            were copied is in ``settings["reused"]``.
+
+    Raises:
+        FileNotFoundError: a ``reuse`` file does not exist (before anything is written).
     """
     from tqdm import tqdm
 
@@ -202,6 +211,9 @@ def run_leaderboard(
         raise ValueError("trials and workers must be >= 1")
     if backend not in ("process", "thread", "ray"):
         raise ValueError(f"backend must be process, thread or ray, got {backend!r}")
+    for source in reuse:
+        if not Path(source).is_file():
+            raise FileNotFoundError(f"no trial records to reuse at {source}")
     out.mkdir(parents=True, exist_ok=True)
     path = out / "trials.jsonl"
     existing = load_records(path)
@@ -214,6 +226,9 @@ def run_leaderboard(
         with path.open("a") as f:
             f.write("\n")
     done = {r.key for r in existing if r.perturbation == perturbation}
+    wanted = set(trial_keys(tasks, strategies, trials, seed, operations))
+    copied = _copy_records(reuse, path, wanted - done, perturbation)
+    done |= {r.key for r in copied}
     todo = [k for k in trial_keys(tasks, strategies, trials, seed, operations) if k not in done]
     missing = len(todo) if report_only else 0
     todo = [] if report_only else todo
@@ -248,7 +263,6 @@ def run_leaderboard(
                 for f in futures:
                     write(f.result())
     bar.close()
-    wanted = set(trial_keys(tasks, strategies, trials, seed, operations))
     records = [r for r in load_records(path) if r.key in wanted and r.perturbation == perturbation]
     board = aggregate(records)
     board["settings"] = {
@@ -258,9 +272,25 @@ def run_leaderboard(
         "perturbation": perturbation,
         "seed": seed,
         "missing": missing,
+        "reused": len(copied),
     }
     write_outputs(board, out)
     return board
+
+
+def _copy_records(
+    sources: Sequence[Path], path: Path, keys: set[TrialKey], perturbation: float
+) -> list[TrialRecord]:
+    """Append to ``path`` the records of ``keys`` found in ``sources`` (the first one found of each)."""
+    copied: dict[TrialKey, TrialRecord] = {}
+    for source in sources:
+        for r in load_records(Path(source)):
+            if r.key in keys and r.key not in copied and r.perturbation == perturbation:
+                copied[r.key] = r
+    if copied:
+        with path.open("a") as sink:
+            sink.writelines(json.dumps(asdict(r)) + "\n" for r in copied.values())
+    return list(copied.values())
 
 
 def _run_ray(batches: list[list[TrialKey]], perturbation: float, workers: int, write: Any) -> None:

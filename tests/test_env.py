@@ -269,6 +269,36 @@ def test_connections_form_in_every_copy_of_a_vector_env(vector):
     assert fastened.all()
 
 
+def test_reward_weights_change_the_reward_not_the_physics():
+    """The dense default pays -1 per cm; ``distance_weight=0, time_penalty`` only counts steps, and the
+    oracle's success earns 2 (fastened) + 10 (success) at its last step either way."""
+
+    def rollout(**kwargs):
+        env = AssemblyEnv("plane", operation=1, **kwargs)
+        policy, (obs, info) = OraclePolicy(), env.reset(seed=3)
+        rewards, terms, dists = [], [], []
+        while True:
+            obs, reward, terminated, truncated, info = env.step(policy.act(obs, info))
+            rewards.append(reward)
+            terms.append(info["reward_terms"])
+            dists.append(env._true_distance(env._plans[1]))
+            if terminated or truncated:
+                return np.array(rewards), terms, np.array(dists), info
+
+    dense, dense_terms, dists, dense_info = rollout()
+    sparse, sparse_terms, dists2, sparse_info = rollout(distance_weight=0.0, time_penalty=0.05)
+    np.testing.assert_array_equal(dists, dists2)  # same trajectory
+    assert dense_info["is_success"] and sparse_info["is_success"] and dists[0] > 0.015
+    np.testing.assert_allclose([t["dist"] for t in dense_terms], -100.0 * dists)
+    assert all(t["time"] == 0.0 for t in dense_terms)
+    assert all(t["dist"] == 0.0 and t["time"] == -0.05 for t in sparse_terms)
+    np.testing.assert_allclose(sparse, [sum(t.values()) for t in sparse_terms])
+    rotation = np.array([t["rotation"] for t in sparse_terms])
+    np.testing.assert_allclose(sparse[:-1], -0.05 + rotation[:-1])
+    assert sparse[-1] == pytest.approx(12.0 - 0.05 + rotation[-1])
+    assert dense.sum() < sparse.sum() - 10  # the dense reward paid for the 2 cm descent
+
+
 # ---- bad input ---------------------------------------------------------------------------------------
 
 
@@ -281,6 +311,8 @@ def test_bad_arguments_name_the_valid_choices():
         AssemblyEnv("plane", perturbation=-0.001)
     with pytest.raises(ValueError, match="rgb_array"):
         AssemblyEnv("plane", render_mode="video")
+    with pytest.raises(ValueError, match="time_penalty"):
+        AssemblyEnv("plane", time_penalty=-1.0)
     with pytest.raises(ValueError, match="whole number"):
         AssemblyEnv("plane", control_frequency=33.0)
 

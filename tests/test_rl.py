@@ -15,7 +15,7 @@ from connector_envs.env import AssemblyEnv
 from connector_envs.leaderboard import TrialKey, load_records, run_leaderboard, run_trial
 from connector_envs.rl.inputs import PolicyInputs, PolicyInputWrapper
 from connector_envs.rl.policy import TrainedPolicy
-from connector_envs.rl.train import ConfigError, load_hyperparams, train
+from connector_envs.rl.train import ConfigError, load_hyperparams, make_vec_env, train
 
 
 @pytest.fixture(scope="module")
@@ -180,6 +180,10 @@ def test_residual_policy_trains_and_evaluates_with_the_same_inputs(tmp_path):
         "residual_until_inserted": True,
     }
     assert saved["hyperparams"]["curriculum"] is None  # the residual entry of hyperparams.yml applied
+    assert saved["hyperparams"]["env_kwargs"] == {"distance_weight": 0.0, "time_penalty": 0.02}
+    # the run's own hyperparams.yml gives back exactly what it used, whatever the shipped defaults become
+    again = load_hyperparams("ppo", "Connector/Plane-v0", path.parent / "hyperparams.yml", residual=True)
+    assert again == {**saved["hyperparams"], **{k: v for k, v in saved["inputs"].items() if k != "residual"}}
     policy = TrainedPolicy(path, seed=10_000)
     assert policy.model.observation_space.shape == (30,) and policy.model.action_space.shape == (3,)
     with pytest.raises(RuntimeError, match="reset"):
@@ -191,6 +195,26 @@ def test_residual_policy_trains_and_evaluates_with_the_same_inputs(tmp_path):
     assert len(by["grid"]) == 3 and len(by[f"policy:{path}"]) == 3
     # one PPO update barely moves the near-zero initial correction: the policy still solves what grid solves
     assert by[f"policy:{path}"] == by["grid"]
+
+
+def test_env_kwargs_reach_the_training_envs_and_bad_ones_are_clear(tmp_path):
+    vec = make_vec_env(
+        "Connector/Plane-v0", 1, 2, 0, env_kwargs={"distance_weight": 0.0, "time_penalty": 0.5}
+    )
+    assert [e.unwrapped.time_penalty for e in vec.envs] == [0.5, 0.5]
+    vec.reset()
+    _, _, _, infos = vec.step(np.zeros((2, 6), np.float32))
+    assert all(i["reward_terms"]["time"] == -0.5 and i["reward_terms"]["dist"] == 0.0 for i in infos)
+    vec.close()
+    for text, match in (
+        ("env_kwargs: {time_penalti: 0.1}", r"unknown env_kwargs \['time_penalti'\]; valid: .*time_penalty"),
+        ("env_kwargs: {operation: 3}", r"unknown env_kwargs \['operation'\]"),
+        ("env_kwargs: [1, 2]", "env_kwargs must be a mapping"),
+    ):
+        bad = tmp_path / "bad.yml"
+        bad.write_text(f"ppo:\n  default:\n    {text}\n")
+        with pytest.raises(ConfigError, match=match):
+            load_hyperparams("ppo", "Connector/Plane-v0", bad)
 
 
 def test_residual_configuration_errors_are_clear(tmp_path):

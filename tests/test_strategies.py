@@ -120,6 +120,26 @@ def test_interrupted_leaderboard_resumes_to_the_same_trials(tmp_path):
     assert f"**Incomplete**: {len(lines) - 5} trials" in (partial / "leaderboard.md").read_text()
 
 
+def test_reused_records_are_copied_not_run_again(tmp_path):
+    kw = {"tasks": ["lego_figure"], "trials": 2, "operations": [4], "progress": False}
+    run_leaderboard(tmp_path / "earlier", strategies=["grid"], **kw)
+    earlier = tmp_path / "earlier" / "trials.jsonl"
+    board = run_leaderboard(tmp_path / "now", strategies=["grid", "random"], reuse=[earlier], **kw)
+    records = load_records(tmp_path / "now" / "trials.jsonl")
+    assert board["settings"]["reused"] == 2 and len(records) == 4
+    # identical down to the wall time: copied, not rerun; the new strategy ran
+    assert [r for r in records if r.strategy == "grid"] == load_records(earlier)
+    assert sorted(r.seed for r in records if r.strategy == "random") == [10_000, 10_001]
+    # another perturbation is another trial: nothing to reuse
+    other = run_leaderboard(
+        tmp_path / "other", strategies=["grid"], reuse=[earlier], perturbation=0.001, **kw
+    )
+    assert other["settings"]["reused"] == 0
+    with pytest.raises(FileNotFoundError, match="no trial records to reuse"):
+        run_leaderboard(tmp_path / "bad", strategies=["grid"], reuse=[tmp_path / "absent.jsonl"], **kw)
+    assert not (tmp_path / "bad").exists()
+
+
 def test_worker_processes_give_the_same_records_as_one_worker(tmp_path):
     kw = {"tasks": ["lego_figure"], "strategies": ["hybrid"], "trials": 1, "progress": False}
     run_leaderboard(tmp_path / "one", workers=1, **kw)

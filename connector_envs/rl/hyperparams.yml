@@ -5,7 +5,9 @@
 #   time_feature: append the fraction of the step budget used to the observation;
 #   residual_scale: with --residual STRATEGY, the env action is clip(base + residual_scale * policy);
 #   controlled_axes: the action components the policy sets (0-2 x, y, z; 3-4 roll, pitch; 5 yaw);
-#   residual_until_inserted: the correction stops once the base strategy has the part going in.
+#   residual_until_inserted: the correction stops once the base strategy has the part going in;
+#   env_kwargs: AssemblyEnv arguments for the training envs (the evaluation callback's too; the leaderboard
+#     protocol always evaluates in the default env), e.g. the reward's distance_weight and time_penalty.
 # The "residual" entry applies on top of the others when a residual policy is trained.
 ppo:
   default:
@@ -27,8 +29,12 @@ ppo:
     # the base strategy already searches the full 3 mm: no curriculum; the policy corrects the translation
     # only, with small initial exploration noise so that the first rollouts succeed about as often as the
     # base strategy (std 0.2 * scale 0.5 = 0.1 action = 0.2 mm per step); once the base has the part going
-    # in, it seats it unchanged (residual_until_inserted)
+    # in, it seats it unchanged (residual_until_inserted). Reward: steps until success only (no dense
+    # distance term, which paid the correction for holding the part low instead of searching), with a
+    # longer horizon to see the success at the end of a 400-600 step episode.
     curriculum: null
+    gamma: 0.995
+    env_kwargs: {distance_weight: 0.0, time_penalty: 0.02}
     residual_scale: 0.5
     controlled_axes: [0, 1, 2]
     residual_until_inserted: true

@@ -15,7 +15,10 @@ import yaml
 from ..leaderboard import FIRST_LEADERBOARD_SEED
 from .inputs import HYPERPARAMETER_INPUTS, PolicyInputs, PolicyInputWrapper
 
-EXTRA_KEYS = {"n_envs", "normalize", "curriculum"} | HYPERPARAMETER_INPUTS
+EXTRA_KEYS = {"n_envs", "normalize", "curriculum", "env_kwargs"} | HYPERPARAMETER_INPUTS
+#: AssemblyEnv arguments that ``env_kwargs`` may not set: the operation comes from the command line, and
+#: rendering is not for training.
+FIXED_ENV_ARGS = {"self", "task", "operation", "render_mode", "width", "height"}
 #: The section of an algorithm's hyperparameters applied on top when training a residual policy.
 RESIDUAL_SECTION = "residual"
 ALGOS = ("ppo", "sac")
@@ -69,10 +72,27 @@ def load_hyperparams(
     bad = sorted(set(params) - valid)
     if bad:
         raise ConfigError(f"unknown {algo} hyperparameters {bad}; valid: {', '.join(sorted(valid))}")
+    _check_env_kwargs(params.get("env_kwargs"))
     return params
 
 
-def _make_env(env_id: str, operation: int, seed: int, rank: int, inputs: PolicyInputs) -> Any:
+def _check_env_kwargs(env_kwargs: Any) -> None:
+    """``env_kwargs`` must be a mapping of :class:`~connector_envs.env.AssemblyEnv` arguments."""
+    from ..env import AssemblyEnv
+
+    if env_kwargs is None:
+        return
+    valid = set(inspect.signature(AssemblyEnv.__init__).parameters) - FIXED_ENV_ARGS
+    if not isinstance(env_kwargs, dict):
+        raise ConfigError(f"env_kwargs must be a mapping of env arguments ({', '.join(sorted(valid))})")
+    bad = sorted(set(env_kwargs) - valid)
+    if bad:
+        raise ConfigError(f"unknown env_kwargs {bad}; valid: {', '.join(sorted(valid))}")
+
+
+def _make_env(
+    env_id: str, operation: int, seed: int, rank: int, inputs: PolicyInputs, env_kwargs: dict[str, Any]
+) -> Any:
     def make():
         import gymnasium as gym
         from stable_baselines3.common.monitor import Monitor
@@ -80,7 +100,7 @@ def _make_env(env_id: str, operation: int, seed: int, rank: int, inputs: PolicyI
         import connector_envs  # noqa: F401
 
         env_seed = seed + SEED_STRIDE * rank
-        inner = PolicyInputWrapper(gym.make(env_id, operation=operation), inputs, seed=env_seed)
+        inner = PolicyInputWrapper(gym.make(env_id, operation=operation, **env_kwargs), inputs, seed=env_seed)
         env = Monitor(inner, info_keywords=("is_success",))
         env.reset(seed=env_seed)
         return env
@@ -95,12 +115,16 @@ def make_vec_env(
     seed: int,
     vec: str = "dummy",
     inputs: PolicyInputs | None = None,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> Any:
-    """``n_envs`` copies of the single-operation env seen through ``inputs``; ``vec`` "dummy" (one process,
-    the fastest here for small n: see docs/benchmarks.md) or "subproc"."""
+    """``n_envs`` copies of the single-operation env (made with ``env_kwargs``) seen through ``inputs``;
+    ``vec`` "dummy" (one process, the fastest here for small n: see docs/benchmarks.md) or "subproc"."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    fns = [_make_env(env_id, operation, seed, i, inputs or PolicyInputs()) for i in range(n_envs)]
+    fns = [
+        _make_env(env_id, operation, seed, i, inputs or PolicyInputs(), env_kwargs or {})
+        for i in range(n_envs)
+    ]
     return SubprocVecEnv(fns) if vec == "subproc" else DummyVecEnv(fns)
 
 
@@ -217,6 +241,7 @@ def train(
         )
     normalize = bool(params.pop("normalize", True))
     curriculum = params.pop("curriculum", None)
+    env_kwargs = params.pop("env_kwargs", None) or {}
     try:
         inputs = PolicyInputs(
             residual=residual, **{k: params.pop(k) for k in HYPERPARAMETER_INPUTS if k in params}
@@ -225,8 +250,8 @@ def train(
         raise ConfigError(str(e)) from None
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    env = make_vec_env(env_id, operation, n_envs, seed, vec, inputs)
-    eval_env = make_vec_env(env_id, operation, 1, EVAL_SEED_BASE + seed, inputs=inputs)
+    env = make_vec_env(env_id, operation, n_envs, seed, vec, inputs, env_kwargs)
+    eval_env = make_vec_env(env_id, operation, 1, EVAL_SEED_BASE + seed, inputs=inputs, env_kwargs=env_kwargs)
     if normalize:
         env = VecNormalize(env, norm_obs=True, norm_reward=True, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
@@ -244,19 +269,14 @@ def train(
 
         callbacks.insert(0, ShareStats())
     # written first, so that checkpoints of a run that is stopped early can be evaluated
-    (out / "config.yml").write_text(
-        yaml.safe_dump(
-            {
-                "env": env_id,
-                "operation": operation,
-                "algo": algo,
-                "steps": steps,
-                "seed": seed,
-                "hyperparams": {**params, "n_envs": n_envs, "normalize": normalize, "curriculum": curriculum},
-                "inputs": inputs.to_dict(),
-            }
-        )
-    )
+    used = {
+        **params,
+        "n_envs": n_envs,
+        "normalize": normalize,
+        "curriculum": curriculum,
+        **({"env_kwargs": env_kwargs} if env_kwargs else {}),
+    }
+    write_run_config(out, env_id, operation, algo, steps, seed, used, inputs)
     model.learn(total_timesteps=steps, callback=callbacks)
     model.save(out / "model.zip")
     if normalize:
@@ -265,6 +285,40 @@ def train(
     env.close()
     eval_env.close()
     return out / "model.zip"
+
+
+def write_run_config(
+    out: Path,
+    env_id: str,
+    operation: int,
+    algo: str,
+    steps: int,
+    seed: int,
+    hyperparams: dict[str, Any],
+    inputs: PolicyInputs,
+) -> None:
+    """``out/config.yml`` (what the run used; evaluation rebuilds the policy inputs from it) and
+    ``out/hyperparams.yml``, the same settings as a hyperparameter file: ``train --hyperparams
+    out/hyperparams.yml`` with the run's command line reproduces the run whatever the shipped defaults
+    have become since."""
+    (out / "config.yml").write_text(
+        yaml.safe_dump(
+            {
+                "env": env_id,
+                "operation": operation,
+                "algo": algo,
+                "steps": steps,
+                "seed": seed,
+                "hyperparams": hyperparams,
+                "inputs": inputs.to_dict(),
+            }
+        )
+    )
+    own = {k: v for k, v in inputs.to_dict().items() if k != "residual"}
+    (out / "hyperparams.yml").write_text(
+        "# the settings of this run; reproduce it with `connector-envs train --hyperparams` this file\n"
+        + yaml.safe_dump({algo: {env_id: {**hyperparams, **own}}})
+    )
 
 
 def plot_learning_curve(out: Path) -> Path | None:
