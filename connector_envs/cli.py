@@ -107,6 +107,22 @@ def _train_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def _select_cmd(args: argparse.Namespace) -> int:
+    from .rl.select import select_checkpoint
+
+    result = select_checkpoint(args.run, args.episodes, args.workers)
+    print("| training steps | validation success | median steps of successes |")
+    print("|---|---|---|")
+    for r in result["rows"]:
+        print(f"| {r['steps']} | {r['success']:.2f} | {r['median_steps']} |")
+    base = result["baseline"]
+    print(f"| {base['name']} | {base['success']:.2f} | {base['median_steps']} |")
+    first, last = result["seeds"]
+    print(f"\nselected (seeds {first}-{last}): {result['selected']}")
+    print(f"wrote {args.run}/selection/ (selection.csv, selection.png, selected.yml, trials)")
+    return 0
+
+
 def _evaluate_cmd(args: argparse.Namespace) -> int:
     import connector_envs
 
@@ -225,6 +241,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tr.add_argument("--out", default="out/train")
     tr.set_defaults(func=_train_cmd)
+
+    sel = sub.add_parser(
+        "select",
+        help="choose a training run's checkpoint on validation seeds (9 000+), not the leaderboard's",
+    )
+    sel.add_argument("--run", required=True, help="the training run's --out folder")
+    sel.add_argument("--episodes", type=int, default=50, help="validation trials per saved model")
+    sel.add_argument("--workers", type=int, default=1)
+    sel.set_defaults(func=_select_cmd)
 
     evp = sub.add_parser("evaluate", help="a trained policy under the leaderboard protocol")
     evp.add_argument("--policy", required=True, help="path to model.zip")

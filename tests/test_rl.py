@@ -228,3 +228,34 @@ def test_residual_configuration_errors_are_clear(tmp_path):
     bad.write_text("ppo:\n  default:\n    residual_scale: -1\n")
     with pytest.raises(ConfigError, match="residual_scale"):
         train("Connector/Plane-v0", 0, hyperparams=bad, steps=10, out=tmp_path / "x", progress=False)
+
+
+def test_selection_runs_every_saved_model_on_validation_seeds_only(trained, tmp_path):
+    from connector_envs.rl.select import VALIDATION_SEED, select_checkpoint
+
+    result = select_checkpoint(trained.parent, episodes=2, progress=False)
+    steps = [r["steps"] for r in result["rows"]]
+    assert steps == sorted(steps) and result["rows"][-1]["model"] == str(trained)  # checkpoints, then final
+    assert len(steps) >= 2
+    records = load_records(trained.parent / "selection" / "trials.jsonl")
+    assert {r.seed for r in records} == {VALIDATION_SEED, VALIDATION_SEED + 1} and VALIDATION_SEED < 10_000
+    for row in result["rows"]:
+        mine = [r.success for r in records if r.strategy == f"policy:{row['model']}"]
+        assert len(mine) == 2 and row["success"] == sum(mine) / 2
+    grid = [r.success for r in records if r.strategy == "grid"]
+    assert result["baseline"]["success"] == sum(grid) / 2
+    best = max(r["success"] for r in result["rows"])
+    chosen = next(r for r in result["rows"] if r["model"] == result["selected"])
+    assert chosen["success"] == best and chosen["steps"] == min(
+        r["steps"] for r in result["rows"] if r["success"] == best
+    )
+    for name in ("selection.csv", "selection.png", "selected.yml"):
+        assert (trained.parent / "selection" / name).stat().st_size > 0
+    assert (
+        yaml.safe_load((trained.parent / "selection" / "selected.yml").read_text())["selected"]
+        == result["selected"]
+    )
+    with pytest.raises(FileNotFoundError, match="not a training run"):
+        select_checkpoint(tmp_path)
+    with pytest.raises(ValueError, match="below the leaderboard's 10000"):
+        select_checkpoint(trained.parent, episodes=1001)
