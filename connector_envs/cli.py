@@ -114,7 +114,8 @@ def _select_cmd(args: argparse.Namespace) -> int:
     print("| training steps | validation success | median steps of successes |")
     print("|---|---|---|")
     for r in result["rows"]:
-        print(f"| {r['steps']} | {r['success']:.2f} | {r['median_steps']} |")
+        label = f"{r['steps']} (final model)" if r["final"] else str(r["steps"])
+        print(f"| {label} | {r['success']:.2f} | {r['median_steps']} |")
     base = result["baseline"]
     print(f"| {base['name']} | {base['success']:.2f} | {base['median_steps']} |")
     first, last = result["seeds"]

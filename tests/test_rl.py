@@ -180,7 +180,6 @@ def test_residual_policy_trains_and_evaluates_with_the_same_inputs(tmp_path):
         "residual_until_inserted": True,
     }
     assert saved["hyperparams"]["curriculum"] is None  # the residual entry of hyperparams.yml applied
-    assert saved["hyperparams"]["env_kwargs"] == {"distance_weight": 0.0, "time_penalty": 0.02}
     # the run's own hyperparams.yml gives back exactly what it used, whatever the shipped defaults become
     again = load_hyperparams("ppo", "Connector/Plane-v0", path.parent / "hyperparams.yml", residual=True)
     assert again == {**saved["hyperparams"], **{k: v for k, v in saved["inputs"].items() if k != "residual"}}

@@ -29,12 +29,10 @@ ppo:
     # the base strategy already searches the full 3 mm: no curriculum; the policy corrects the translation
     # only, with small initial exploration noise so that the first rollouts succeed about as often as the
     # base strategy (std 0.2 * scale 0.5 = 0.1 action = 0.2 mm per step); once the base has the part going
-    # in, it seats it unchanged (residual_until_inserted). Reward: steps until success only (no dense
-    # distance term, which paid the correction for holding the part low instead of searching), with a
-    # longer horizon to see the success at the end of a 400-600 step episode.
+    # in, it seats it unchanged (residual_until_inserted). The env's dense reward: a steps-until-success
+    # reward (env_kwargs: {distance_weight: 0.0, time_penalty: 0.02}, gamma 0.995) did worse on a dowel
+    # (docs/rl.md)
     curriculum: null
-    gamma: 0.995
-    env_kwargs: {distance_weight: 0.0, time_penalty: 0.02}
     residual_scale: 0.5
     controlled_axes: [0, 1, 2]
     residual_until_inserted: true

@@ -25,7 +25,8 @@ _STEPS = re.compile(r"model_(\d+)_steps\.zip$")
 
 
 def run_models(run: Path) -> list[tuple[int, Path]]:
-    """The saved models of a run as (training steps, path), checkpoints in order, then ``model.zip``.
+    """The saved models of a run as (training steps, path), checkpoints in order, then ``model.zip`` (the
+    final model: the checkpoint of the last step is saved before the last update, so the two differ).
 
     Raises:
         FileNotFoundError: ``run`` has no ``config.yml`` or no saved model.
@@ -57,7 +58,7 @@ def select_checkpoint(
     the leaderboard's tables), ``selection.csv``, ``selection.png`` and ``selected.yml``.
 
     Returns:
-        ``{"selected": path, "rows": [{"steps", "model", "success", "median_steps"}, ...],
+        ``{"selected": path, "rows": [{"steps", "final", "model", "success", "median_steps"}, ...],
         "baseline": {"name", "success"}, "seeds": [first, last]}``.
 
     Raises:
@@ -98,7 +99,10 @@ def select_checkpoint(
     rows = []
     for (steps, path), name in zip(models, names, strict=True):
         success, median = summary(name)
-        rows.append({"steps": steps, "model": str(path), "success": success, "median_steps": median})
+        final = path.name == "model.zip"
+        rows.append(
+            {"steps": steps, "final": final, "model": str(path), "success": success, "median_steps": median}
+        )
     best = max(rows, key=lambda r: (r["success"], -r["steps"]))  # the earliest of equals
     base_success, base_median = summary(baseline)
     result = {
@@ -108,9 +112,11 @@ def select_checkpoint(
         "seeds": [seeds[0], seeds[-1]],
     }
     (out / "selection.csv").write_text(
-        "steps,model,success,median_steps\n"
-        + "".join(f"{r['steps']},{r['model']},{r['success']:.4f},{r['median_steps']}\n" for r in rows)
-        + f",{baseline},{base_success:.4f},{base_median}\n"
+        "steps,final,model,success,median_steps\n"
+        + "".join(
+            f"{r['steps']},{r['final']},{r['model']},{r['success']:.4f},{r['median_steps']}\n" for r in rows
+        )
+        + f",,{baseline},{base_success:.4f},{base_median}\n"
     )
     (out / "selected.yml").write_text(yaml.safe_dump(result, sort_keys=False))
     _plot(result, out / "selection.png", f"{config['env']} operation {operation}")
