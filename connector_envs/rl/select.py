@@ -131,7 +131,11 @@ def _plot(result: dict[str, Any], path: Path, title: str) -> None:
 
     rows = result["rows"]
     fig, ax = plt.subplots(figsize=(6, 3.2))
-    ax.plot([r["steps"] for r in rows], [r["success"] for r in rows], "o-", label="saved models")
+    saved = [r for r in rows if not r["final"]]
+    ax.plot([r["steps"] for r in saved], [r["success"] for r in saved], "o-", label="checkpoints")
+    for r in rows:
+        if r["final"]:
+            ax.plot([r["steps"]], [r["success"]], "ks", mfc="none", ms=9, label="final model")
     ax.axhline(result["baseline"]["success"], color="gray", ls="--", label=result["baseline"]["name"])
     chosen = next(r for r in rows if r["model"] == result["selected"])
     ax.plot([chosen["steps"]], [chosen["success"]], "r*", ms=14, label="selected")
