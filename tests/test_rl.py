@@ -8,6 +8,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+import csv
+
 import numpy as np
 import yaml
 
@@ -78,6 +80,9 @@ def test_configuration_errors_are_clear(tmp_path):
     bad = tmp_path / "bad.yml"
     bad.write_text("ppo:\n  default:\n    n_step: 128\n")
     with pytest.raises(ConfigError, match=r"unknown ppo hyperparameters \['n_step'\]; valid: .*n_steps"):
+        load_hyperparams("ppo", "Connector/Plane-v0", bad)
+    bad.write_text("ppo:\n  default:\n    n_steps: 128\n")
+    with pytest.raises(ConfigError, match=r"must set \['policy'\]"):
         load_hyperparams("ppo", "Connector/Plane-v0", bad)
     bad.write_text("- just\n- a list\n")
     with pytest.raises(ConfigError, match="mapping"):
@@ -216,6 +221,44 @@ def test_env_kwargs_reach_the_training_envs_and_bad_ones_are_clear(tmp_path):
             load_hyperparams("ppo", "Connector/Plane-v0", bad)
 
 
+def test_a_learning_rate_schedule_decays_linearly_and_bad_ones_are_clear(tmp_path):
+    from connector_envs.rl.train import learning_rate_schedule
+
+    good = tmp_path / "good.yml"
+    good.write_text(
+        "ppo:\n  default:\n    policy: MlpPolicy\n    n_steps: 64\n    batch_size: 64\n    learning_rate: {start: 1.0e-3, end: 1.0e-4}\n"
+    )
+    path = train(
+        "Connector/Plane-v0",
+        0,
+        hyperparams=good,
+        steps=128,
+        out=tmp_path / "lr",
+        eval_freq=10**6,
+        progress=False,
+    )
+    from stable_baselines3 import PPO
+
+    model = PPO.load(path)
+    assert model.lr_schedule(1.0) == pytest.approx(1e-3) and model.lr_schedule(0.0) == pytest.approx(1e-4)
+    assert model.lr_schedule(0.5) == pytest.approx(5.5e-4)
+    rates = [
+        float(r["train/learning_rate"])
+        for r in csv.DictReader((path.parent / "progress.csv").open())
+        if r.get("train/learning_rate")
+    ]
+    assert rates and rates[-1] < 1e-3  # the optimiser used the decaying rate
+    saved = yaml.safe_load((path.parent / "hyperparams.yml").read_text())["ppo"]["Connector/Plane-v0"]
+    assert saved["learning_rate"] == {"start": 1e-3, "end": 1e-4}  # reproducible as written
+    for bad in ({"start": 1e-3}, {"start": 1e-3, "end": -1.0}, {"begin": 1e-3, "end": 1e-4}):
+        with pytest.raises(ConfigError, match="learning_rate must be"):
+            learning_rate_schedule(bad)
+    text = "ppo:\n  default:\n    policy: MlpPolicy\n    learning_rate: {start: 1.0e-3, stop: 0}\n"
+    (tmp_path / "bad.yml").write_text(text)
+    with pytest.raises(ConfigError, match="learning_rate must be"):
+        load_hyperparams("ppo", "Connector/Plane-v0", tmp_path / "bad.yml")
+
+
 def test_residual_configuration_errors_are_clear(tmp_path):
     with pytest.raises(ValueError, match="valid: random, grid, hybrid"):
         PolicyInputs(residual="spiral")
@@ -224,7 +267,7 @@ def test_residual_configuration_errors_are_clear(tmp_path):
     with pytest.raises(ValueError, match="controlled_axes"):
         PolicyInputs(controlled_axes=(0, 6))
     bad = tmp_path / "bad.yml"
-    bad.write_text("ppo:\n  default:\n    residual_scale: -1\n")
+    bad.write_text("ppo:\n  default:\n    policy: MlpPolicy\n    residual_scale: -1\n")
     with pytest.raises(ConfigError, match="residual_scale"):
         train("Connector/Plane-v0", 0, hyperparams=bad, steps=10, out=tmp_path / "x", progress=False)
 

@@ -8,6 +8,7 @@
 #   residual_until_inserted: the correction stops once the base strategy has the part going in;
 #   env_kwargs: AssemblyEnv arguments for the training envs (the evaluation callback's too; the leaderboard
 #     protocol always evaluates in the default env), e.g. the reward's distance_weight and time_penalty.
+#   learning_rate: a number, or {start: a, end: b} for a linear schedule over the training.
 # The "residual" entry applies on top of the others when a residual policy is trained.
 ppo:
   default:

@@ -72,8 +72,35 @@ def load_hyperparams(
     bad = sorted(set(params) - valid)
     if bad:
         raise ConfigError(f"unknown {algo} hyperparameters {bad}; valid: {', '.join(sorted(valid))}")
+    required = {
+        n
+        for n, p in inspect.signature(cls.__init__).parameters.items()
+        if p.default is inspect.Parameter.empty and n not in ("self", "env")
+    }
+    missing = sorted(required - set(params))
+    if missing:
+        raise ConfigError(f"{algo} hyperparameters must set {missing} (e.g. policy: MlpPolicy)")
     _check_env_kwargs(params.get("env_kwargs"))
+    if isinstance(params.get("learning_rate"), dict):
+        learning_rate_schedule(params["learning_rate"])  # checked before anything runs
     return params
+
+
+def learning_rate_schedule(value: dict[str, Any]) -> Any:
+    """``learning_rate: {start: 3.0e-4, end: 3.0e-5}``: linear from ``start`` to ``end`` over the training
+    (SB3's ``LinearSchedule``; a plain number is a constant rate).
+
+    Raises:
+        ConfigError: other keys, or values that are not positive numbers.
+    """
+    from stable_baselines3.common.utils import LinearSchedule
+
+    numbers = all(isinstance(value.get(k), int | float) and value[k] > 0 for k in ("start", "end"))
+    if set(value) != {"start", "end"} or not numbers:
+        raise ConfigError(
+            f"learning_rate must be a number > 0 or a mapping {{start: > 0, end: > 0}} (linear), got {value!r}"
+        )
+    return LinearSchedule(float(value["start"]), float(value["end"]), 1.0)
 
 
 def _check_env_kwargs(env_kwargs: Any) -> None:
@@ -255,7 +282,12 @@ def train(
     if normalize:
         env = VecNormalize(env, norm_obs=True, norm_reward=True, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
-    model = cls(env=env, seed=seed, verbose=0, **params)
+    schedule = (
+        {"learning_rate": learning_rate_schedule(params["learning_rate"])}
+        if isinstance(params.get("learning_rate"), dict)
+        else {}
+    )
+    model = cls(env=env, seed=seed, verbose=0, **{**params, **schedule})
     model.set_logger(configure(str(out), ["csv"]))
 
     callbacks = _callbacks(out, steps, curriculum, eval_env, max(eval_freq // n_envs, 1), n_eval, progress)
@@ -362,7 +394,8 @@ def plot_learning_curve(out: Path) -> Path | None:
             ax2.plot(x, y, "--", label=label)
     ax2.set_ylim(0, 1)
     ax2.set_ylabel("success rate")
-    fig.legend(fontsize=7, loc="lower center", ncol=4, frameon=False)
+    if ax.get_lines() or ax2.get_lines():  # a run too short to finish an episode has nothing to show
+        fig.legend(fontsize=7, loc="lower center", ncol=4, frameon=False)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(out / "learning_curve.png", dpi=120)
     plt.close(fig)
