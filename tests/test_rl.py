@@ -216,7 +216,7 @@ def test_env_kwargs_reach_the_training_envs_and_bad_ones_are_clear(tmp_path):
         ("env_kwargs: [1, 2]", "env_kwargs must be a mapping"),
     ):
         bad = tmp_path / "bad.yml"
-        bad.write_text(f"ppo:\n  default:\n    {text}\n")
+        bad.write_text(f"ppo:\n  default:\n    policy: MlpPolicy\n    {text}\n")
         with pytest.raises(ConfigError, match=match):
             load_hyperparams("ppo", "Connector/Plane-v0", bad)
 
@@ -226,7 +226,8 @@ def test_a_learning_rate_schedule_decays_linearly_and_bad_ones_are_clear(tmp_pat
 
     good = tmp_path / "good.yml"
     good.write_text(
-        "ppo:\n  default:\n    policy: MlpPolicy\n    n_steps: 64\n    batch_size: 64\n    learning_rate: {start: 1.0e-3, end: 1.0e-4}\n"
+        "ppo:\n  default:\n    policy: MlpPolicy\n    n_steps: 64\n    batch_size: 64\n"
+        "    learning_rate: {start: 1.0e-3, end: 1.0e-4}\n"
     )
     path = train(
         "Connector/Plane-v0",
