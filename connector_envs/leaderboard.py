@@ -226,10 +226,11 @@ def run_leaderboard(
         with path.open("a") as f:
             f.write("\n")
     done = {r.key for r in existing if r.perturbation == perturbation}
-    wanted = set(trial_keys(tasks, strategies, trials, seed, operations))
+    keys = trial_keys(tasks, strategies, trials, seed, operations)
+    wanted = set(keys)
     copied = _copy_records(reuse, path, wanted - done, perturbation)
     done |= {r.key for r in copied}
-    todo = [k for k in trial_keys(tasks, strategies, trials, seed, operations) if k not in done]
+    todo = [k for k in keys if k not in done]
     missing = len(todo) if report_only else 0
     todo = [] if report_only else todo
     # Batches of trials of one operation keep each worker's env cache warm.
