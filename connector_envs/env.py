@@ -126,7 +126,7 @@ class AssemblyEnv(gym.Env):
     success``, where ``dist`` is the true distance (m) of the held attachment to its target and ``rot_err``
     the held component's rotation error (rad). The defaults (``distance_weight`` 100 per m, i.e. -1 per cm,
     ``time_penalty`` 0) give a dense reward; ``distance_weight=0`` with a ``time_penalty`` gives one that
-    only counts steps until success (the RL baselines' residual policies use it, docs/rl.md). The terms
+    only counts steps until success (the shipped screw policy was trained with it; docs/rl.md). The terms
     are in ``info["reward_terms"]``.
 
     ## Starting State

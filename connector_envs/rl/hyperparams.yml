@@ -30,9 +30,9 @@ ppo:
     # the base strategy already searches the full 3 mm: no curriculum; the policy corrects the translation
     # only, with small initial exploration noise so that the first rollouts succeed about as often as the
     # base strategy (std 0.2 * scale 0.5 = 0.1 action = 0.2 mm per step); once the base has the part going
-    # in, it seats it unchanged (residual_until_inserted). The env's dense reward: a steps-until-success
-    # reward (env_kwargs: {distance_weight: 0.0, time_penalty: 0.02}, gamma 0.995) did worse on a dowel
-    # (docs/rl.md)
+    # in, it seats it unchanged (residual_until_inserted). Reward: the env's dense default; the
+    # steps-until-success reward (env_kwargs: {distance_weight: 0.0, time_penalty: 0.02}, gamma: 0.995)
+    # did worse on a dowel (docs/rl.md)
     curriculum: null
     residual_scale: 0.5
     controlled_axes: [0, 1, 2]
