@@ -1,106 +1,138 @@
-"""Env speed: steps/s per task and the share of ``env.step`` wall time spent inside ``mj_step``, with raw
-MuJoCo stepping the same compiled model in the same run as the reference.
+"""Env speed: simulated seconds per wall second of Grid Search trials, as a ratio to raw ``mj_step`` of
+Gymnasium's ``humanoid.xml`` measured in the same process (the anchor: it makes numbers from different
+machines and loads comparable).
 
-Two workloads per task: random actions in full-task mode (mostly free motion), and the oracle policy
-working through every operation (contact-rich insertions and screwing).
+Per workload (task, operation), Grid Search trials run as the leaderboard runs them (through
+``HideGroundTruth``). Before every control step the MuJoCo state is recorded; afterwards the same states are
+replayed with raw ``mj_step`` (``frame_skip`` substeps each, welds and their poses restored), so the
+``env / raw`` column compares the env with MuJoCo alone on the very same workload.
 
-Run: ``python benchmarks/env_speed.py [--steps 400]``.
+Run: ``python benchmarks/env_speed.py [--trials 3] [--write docs/benchmarks.md]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import platform
 import time
+from pathlib import Path
 
+import gymnasium
 import mujoco
+import numpy as np
 
-import connector_envs.env as env_module
+from connector_envs.benchmark.seeds import env_seed
 from connector_envs.env import AssemblyEnv
-from connector_envs.strategies import Oracle
-from connector_envs.task import TASKS
+from connector_envs.strategies import GridSearch, HideGroundTruth
+
+#: The slowest contact-rich operation of each task (chair op 2: a backrest onto two dowels, the
+#: face-to-face seat; shoe shelf op 1: a screw; plane op 9: a mortise-tenon wing; LEGO op 3: an arm).
+WORKLOADS = (("chair", 2), ("shoe_shelf", 1), ("plane", 9), ("lego_figure", 3))
+STATE = mujoco.mjtState.mjSTATE_INTEGRATION | mujoco.mjtState.mjSTATE_EQ_ACTIVE
 
 
-class _TimedMujoco:
-    """Forwards to ``mujoco``, timing ``mj_step``."""
-
-    def __init__(self):
-        self.seconds = 0.0
-
-    def __getattr__(self, name):
-        return getattr(mujoco, name)
-
-    def mj_step(self, model, data, nstep=1):
-        t0 = time.perf_counter()
-        mujoco.mj_step(model, data, nstep=nstep)
-        self.seconds += time.perf_counter() - t0
-
-
-def _random(task: str, steps: int):
-    env = AssemblyEnv(task)
-    env.action_space.seed(0)
-    env.reset(seed=0)
-    timer = env_module.mujoco = _TimedMujoco()
-    elapsed = 0.0
-    for _ in range(steps):
-        a = env.action_space.sample()
-        t0 = time.perf_counter()
-        _, _, terminated, truncated, _ = env.step(a)
-        elapsed += time.perf_counter() - t0
-        if terminated or truncated:
-            env.reset()
-    env_module.mujoco = mujoco
-    return env, steps / elapsed, timer.seconds / elapsed
-
-
-def _oracle(task: str, steps: int):
-    policy = Oracle()
-    timer = env_module.mujoco = _TimedMujoco()
-    elapsed, done, k = 0.0, 0, 0
-    n_ops = len(AssemblyEnv(task).task.graph.operations())
-    while done < steps:
-        env = AssemblyEnv(task, operation=k % n_ops)
-        obs, info = env.reset(seed=k)
-        for _ in range(500):
-            a = policy.act(obs, info)
-            t0 = time.perf_counter()
-            obs, _, terminated, truncated, info = env.step(a)
-            elapsed += time.perf_counter() - t0
-            done += 1
-            if terminated or truncated or done >= steps:
-                break
-        k += 1
-    env_module.mujoco = mujoco
-    return done / elapsed, timer.seconds / elapsed
-
-
-def _raw(env: AssemblyEnv, steps: int) -> float:
-    """Raw MuJoCo on the same model and state: control steps (frame_skip mj_steps) per second."""
+def anchor_speed(steps: int = 4000) -> float:
+    """Simulated seconds per wall second of raw ``mj_step`` on Gymnasium's humanoid (zero controls: it
+    falls and lies on the floor, a contact-rich body of 27 dofs)."""
+    path = Path(gymnasium.__file__).parent / "envs" / "mujoco" / "assets" / "humanoid.xml"
+    model = mujoco.MjModel.from_xml_path(str(path))
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data, nstep=100)  # warm up
     t0 = time.perf_counter()
-    for _ in range(steps):
-        mujoco.mj_step(env.model, env.data, nstep=env.frame_skip)
-    return steps / (time.perf_counter() - t0)
+    mujoco.mj_step(model, data, nstep=steps)
+    return steps * model.opt.timestep / (time.perf_counter() - t0)
 
 
-def main(steps: int) -> None:
-    print(
-        "| task | random: env steps/s | raw MuJoCo steps/s | env / raw | share in mj_step "
-        "| oracle: env steps/s | share in mj_step |"
-    )
-    print("|---|---|---|---|---|---|---|")
-    for task in TASKS:
-        env, rate, share = _random(task, steps)
-        raw = _raw(env, steps)
-        orate, oshare = _oracle(task, steps)
-        print(
-            f"| {task} | {rate:.0f} | {raw:.0f} | {rate / raw:.2f} | {share:.0%} | {orate:.0f} | {oshare:.0%} |"
+def workload_speed(task: str, operation: int, trials: int) -> dict[str, float]:
+    """Grid Search trials on one operation: sim s per wall s of ``env.step`` and of raw ``mj_step`` on the
+    same recorded states, the mean contact count and the successes."""
+    env = AssemblyEnv(task, operation=operation)
+    wrapped = HideGroundTruth(env)
+    model, data = env.model, env.data
+    states, eq_data, contacts = [], [], []
+    wall, steps, successes = 0.0, 0, 0
+    for seed in range(trials):  # tuning seeds: nothing here is a leaderboard result
+        strategy = GridSearch(seed=seed)
+        obs, info = wrapped.reset(seed=env_seed(task, operation, seed))
+        strategy.reset(obs, info)
+        done = False
+        while not done:
+            action = strategy.act(obs, info)
+            state = np.empty(mujoco.mj_stateSize(model, STATE))
+            mujoco.mj_getState(model, data, state, STATE)
+            states.append((state, data.ctrl.copy()))
+            eq_data.append(model.eq_data.copy())
+            t0 = time.perf_counter()
+            obs, _, terminated, truncated, info = wrapped.step(action)
+            wall += time.perf_counter() - t0
+            contacts.append(data.ncon)
+            steps += 1
+            done = terminated or truncated
+        successes += env.outcome().success
+    raw = 0.0
+    replay = mujoco.MjData(model)
+    for (state, ctrl), weld_poses in zip(states, eq_data, strict=True):
+        model.eq_data[:] = weld_poses
+        mujoco.mj_setState(model, replay, state, STATE)
+        replay.ctrl[:] = ctrl
+        t0 = time.perf_counter()
+        mujoco.mj_step(model, replay, nstep=env.frame_skip)
+        raw += time.perf_counter() - t0
+    simulated = steps * env.frame_skip * model.opt.timestep
+    return {
+        "env": simulated / wall,
+        "raw": simulated / raw,
+        "contacts": float(np.mean(contacts)),
+        "steps": steps,
+        "successes": successes,
+        "trials": trials,
+    }
+
+
+def machine() -> str:
+    return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, MuJoCo {mujoco.__version__}"
+
+
+def report(trials: int) -> str:
+    anchor = anchor_speed()
+    lines = [
+        f"Anchor: raw `mj_step` of Gymnasium's `humanoid.xml`, {anchor:.1f} simulated s per wall s "
+        f"({machine()}). Grid Search, {trials} trials per operation on seeds 0-{trials - 1}.",
+        "",
+        "| task | op | sim s / wall s | ratio to anchor | raw mj_step, same states | env / raw | contacts "
+        "(mean) | steps | successes |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for task, op in WORKLOADS:
+        r = workload_speed(task, op, trials)
+        anchor_after = anchor_speed()  # the machine may change pace: average the anchor around the run
+        ratio = r["env"] / ((anchor + anchor_after) / 2)
+        lines.append(
+            f"| {task} | {op} | {r['env']:.1f} | {ratio:.2f} | {r['raw']:.1f} | {r['env'] / r['raw']:.2f} "
+            f"| {r['contacts']:.0f} | {r['steps']} | {r['successes']}/{r['trials']} |"
         )
-    print(
-        f"\nOne env step = {env.frame_skip} mj_steps of {env.model.opt.timestep * 1000:g} ms "
-        f"({1 / (env.frame_skip * env.model.opt.timestep):g} Hz control)."
-    )
+        anchor = anchor_after
+    return "\n".join(lines)
+
+
+def write_section(path: Path, name: str, text: str) -> None:
+    """Replace the text between ``<!-- begin NAME -->`` and ``<!-- end NAME -->`` in ``path``."""
+    begin, end = f"<!-- begin {name} -->", f"<!-- end {name} -->"
+    doc = path.read_text()
+    if begin not in doc or end not in doc:
+        raise ValueError(f"{path} has no {begin} ... {end} section")
+    head, rest = doc.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    path.write_text(f"{head}{begin}\n{text}\n{end}{tail}")
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=400)
-    main(parser.parse_args().steps)
+    parser.add_argument("--trials", type=int, default=3)
+    parser.add_argument("--write", type=Path, help="also write the table into this file's env-speed section")
+    args = parser.parse_args()
+    table = report(args.trials)
+    print(table)
+    if args.write:
+        write_section(args.write, "env-speed", table)

@@ -5,9 +5,11 @@ reproduce every record exactly; a change to physics, geometry or a strategy show
 moved. Run from the repository root::
 
     python benchmarks/reproduce_records.py [--records baselines/leaderboard-full/trials.jsonl] [--per-cell 2]
+    python benchmarks/reproduce_records.py --records benchmarks/reference_trials.jsonl --all --workers 2
 
 ``--per-cell`` records are taken per (task, strategy, operation type), the first by seed, so every
-task, strategy and connector type is covered; exits 1 when any record differs.
+task, strategy and connector type is covered (``--all``: every record); exits 1 when any record differs.
+A success that flips is listed as such: a physics or speed change must explain each one.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import argparse
 import math
 import sys
 from collections import defaultdict
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from connector_envs.benchmark.records import TrialKey, load_records
@@ -28,6 +31,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--records", type=Path, default=Path("baselines/leaderboard-full/trials.jsonl"))
     parser.add_argument("--per-cell", type=int, default=2)
+    parser.add_argument("--all", action="store_true", help="rerun every record")
+    parser.add_argument("--workers", type=int, default=1)
     args = parser.parse_args()
     cells = defaultdict(list)
     for r in sorted(load_records(args.records), key=lambda r: (r.seed, r.operation)):
@@ -35,11 +40,16 @@ def main() -> int:
         if len(cell) < args.per_cell and all(o.operation != r.operation for o in cell):
             cell.append(r)
     sample = [r for cell in cells.values() for r in cell]
-    differ = 0
-    for r in sample:
-        new = run_trial(TrialKey(r.task, r.operation, r.strategy, r.seed), r.perturbation)
+    if args.all:
+        sample = sorted(load_records(args.records), key=lambda r: (r.task, r.operation, r.strategy, r.seed))
+    keys = [TrialKey(r.task, r.operation, r.strategy, r.seed) for r in sample]
+    with ProcessPoolExecutor(args.workers) as pool:
+        rerun = list(pool.map(run_trial, keys, [r.perturbation for r in sample], chunksize=4))
+    differ = flipped = 0
+    for r, new in zip(sample, rerun, strict=True):
         same = all(math.isclose(getattr(new, f), getattr(r, f), rel_tol=1e-9, abs_tol=1e-12) for f in FIELDS)
         differ += not same
+        flipped += new.success != r.success
         mark = (
             "same"
             if same
@@ -51,7 +61,7 @@ def main() -> int:
             )
         )
         print(f"{r.task} op {r.operation} {r.strategy} seed {r.seed}: {mark}")
-    print(f"{len(sample) - differ} of {len(sample)} records reproduced")
+    print(f"{len(sample) - differ} of {len(sample)} records reproduced; success flipped in {flipped}")
     return 1 if differ else 0
 
 

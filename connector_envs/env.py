@@ -208,17 +208,27 @@ class AssemblyEnv(gym.Env):
         self.gripper = FloatingGripper(
             GripperConfig(), held_mass=heaviest, visual_scale=float(np.clip(extent / 0.4, 0.1, 1.0))
         )
-        self.model, self.index = build_model(self.task, self.gripper, cfg.timestep)
+        # A single-operation episode simulates only what the operation touches (see build_model).
+        scene = (
+            None
+            if self.operation is None
+            else {*self._ops[self.operation].fixed, *self._ops[self.operation].held}
+        )
+        self.model, self.index = build_model(self.task, self.gripper, cfg.timestep, scene)
         self.data = mujoco.MjData(self.model)
         idx = self.index
         for body in idx.bodies.values():
             self.model.body_gravcomp[body] = 1.0  # the gripper carries, the fixture holds
         self.model.geom_contype[idx.table], self.model.geom_conaffinity[idx.table] = TABLE_BITS
         self._design = design_poses(self.task)
-        self._plans = [
+        # Plans of the operations in the scene; in a single-operation scene, an earlier operation that built a
+        # component parked elsewhere has no plan (None).
+        self._plans: list[OperationPlan | None] = [
             plan_operation(
                 self.task, idx, self._design, op, cfg.start_height, cfg.insertion_budget, cfg.screw_budget
             )
+            if all(b in idx.bodies for b in (*op.fixed, *op.held))
+            else None
             for op in self._ops
         ]
         self._mechanics = ConnectionMechanics(self.model, self.data, idx, self.gripper, self._ops)
@@ -240,13 +250,19 @@ class AssemblyEnv(gym.Env):
         self._op_success: dict[int, bool] = {}
         self._unstable, self._fault = False, ""
         self._k = 0 if self.operation is None else self.operation
-        for plan in self._plans[: self._k]:  # single-operation episodes: earlier ones fastened as designed
-            self._mechanics.fasten_as_designed(plan, self._design)
-            self._op_success[plan.op.index] = True
+        for op, plan in zip(self._ops[: self._k], self._plans, strict=False):
+            # single-operation episodes: earlier ones fastened as designed
+            self._mechanics.fasten_as_designed(op, plan, self._design)
+            self._op_success[op.index] = True
         self._begin(self._k, fresh=True)
         self._noise_rng = np.random.default_rng(self.np_random.integers(2**63))  # seeded with the episode
         obs, info = self._observe(), self._info({})
         return obs, info
+
+    def _plan(self, k: int) -> OperationPlan:
+        plan = self._plans[k]
+        assert plan is not None, f"operation {k} is not in this env's scene"
+        return plan
 
     def _set_body(self, name: str, pose: Pose) -> None:
         a = self.index.qadr[name]
@@ -257,7 +273,7 @@ class AssemblyEnv(gym.Env):
 
     def _begin(self, k: int, fresh: bool) -> None:
         """Set up operation ``k``: fixture the fixed component, grasp the held one, park the rest."""
-        plan, idx, data, model = self._plans[k], self.index, self.data, self.model
+        plan, idx, data, model = self._plan(k), self.index, self.data, self.model
         op = plan.op
         release(data, [*idx.fixture.values(), *idx.grasp.values()])
         mujoco.mj_kinematics(model, data)
@@ -331,7 +347,7 @@ class AssemblyEnv(gym.Env):
             raise ValueError(f"action must be finite, got {action}")
         if self._unstable:
             raise RuntimeError("the simulation went unstable; call reset()")
-        plan, cfg, mech = self._plans[self._k], self.config, self._mechanics
+        plan, cfg, mech = self._plan(self._k), self.config, self._mechanics
         self.gripper.command(self.data, np.clip(action, -1.0, 1.0) * ACTION_SCALE)
         warnings_before = int(self.data.warning.number.sum())
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
@@ -389,7 +405,7 @@ class AssemblyEnv(gym.Env):
         return float(np.linalg.norm(self.data.site_xpos[h] - self.data.site_xpos[f]))
 
     def _observe(self) -> np.ndarray:
-        plan = self._plans[self._k]
+        plan = self._plan(self._k)
         flange = self.gripper.flange_pose(self.data)
         target = self._believed_target
         rotvec = rotation_vector(flange.R @ self._flange_start.T)
@@ -411,7 +427,7 @@ class AssemblyEnv(gym.Env):
         return np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
 
     def _info(self, terms: dict[str, float], errors: tuple[float, float] | None = None) -> dict[str, Any]:
-        plan, states = self._plans[self._k], self._mechanics.states
+        plan, states = self._plan(self._k), self._mechanics.states
         rot_err, trans_err = errors or self._held_error(plan)
         return {
             "operation": self._k,
@@ -443,7 +459,7 @@ class AssemblyEnv(gym.Env):
 
     def outcome(self) -> Outcome:
         """Where the current operation stands, from the ground truth: fastened, errors, success."""
-        plan, cfg = self._plans[self._k], self.config
+        plan, cfg = self._plan(self._k), self.config
         rot, trans = self._held_error(plan)
         fastened = self._mechanics.fastened(plan.op)
         success = (
@@ -453,7 +469,7 @@ class AssemblyEnv(gym.Env):
 
     def ground_truth(self) -> GroundTruth:
         """The current operation's ground truth (for runners and tests; strategies never see it)."""
-        plan = self._plans[self._k]
+        plan = self._plan(self._k)
         rot, trans = self._held_error(plan)
         return GroundTruth(
             self._k,
@@ -469,7 +485,7 @@ class AssemblyEnv(gym.Env):
     @property
     def current_operation(self) -> Operation:
         """The connection operation the episode is at."""
-        return self._plans[self._k].op
+        return self._plan(self._k).op
 
     # ---- rendering -----------------------------------------------------------------------------------
     def render(self):

@@ -180,14 +180,15 @@ class ConnectionMechanics:
     def reset(self) -> None:
         self.states = {op.index: dict.fromkeys(op.instances, State.FREE) for op in self.operations}
 
-    def fasten_as_designed(self, plan: OperationPlan, design: dict[str, Pose]) -> None:
+    def fasten_as_designed(self, op: Operation, plan: OperationPlan | None, design: dict[str, Pose]) -> None:
         """Fasten an operation's connections exactly at the design's relative poses (single-operation
-        episodes start with every earlier operation done)."""
-        for eq in plan.welds:
+        episodes start with every earlier operation done); without a plan (its bodies are not in this
+        scene) only its state is set."""
+        for eq in plan.welds if plan is not None else ():
             b1, b2 = self.model.eq_obj1id[eq], self.model.eq_obj2id[eq]
             n1, n2 = self.model.body(b1).name, self.model.body(b2).name
             set_weld(self.model, self.data, eq, design[n1], design[n2])
-        self.states[plan.op.index] = dict.fromkeys(plan.op.instances, State.FASTENED)
+        self.states[op.index] = dict.fromkeys(op.instances, State.FASTENED)
 
     def begin(self, plan: OperationPlan) -> None:
         """Start an operation: nothing seated, no screw progress."""

@@ -6,6 +6,7 @@ Ids are looked up once into a :class:`SceneIndex`; nothing else in the package l
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -106,11 +107,32 @@ def connection_pairs(task: Task) -> list[tuple[str, str]]:
 
 
 def build_model(
-    task: Task, gripper: FloatingGripper, timestep: float = 0.002
+    task: Task,
+    gripper: FloatingGripper,
+    timestep: float = 0.002,
+    bodies: Collection[str] | None = None,
 ) -> tuple[mujoco.MjModel, SceneIndex]:
-    """Compile the task's simulation model and index it."""
+    """Compile the task's simulation model and index it.
+
+    ``bodies`` (part and connector instance ids) limits the scene to the bodies one operation involves
+    (default: all). A single-operation episode needs only its fixed and held components: every other body
+    would wait in the parking lot touching nothing, and still cost its dofs, weld rows and geoms in every
+    substep (the chair's op 2 ran 1.4x slower with its 30 parked bodies than without them).
+    """
+    everything = [
+        *task.graph.part_by_id,
+        *(i.id for e in task.graph.connections for i in e.instances if i.type != "mortise_tenon"),
+    ]
+    unknown = sorted(set(bodies or ()) - set(everything))
+    if unknown:
+        raise KeyError(f"unknown bodies {unknown}; valid: {', '.join(everything)}")
+    keep = set(everything if bodies is None else bodies)
     spec = new_spec(task.name, timestep)
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST  # stiff servos and welds
+    # Sparse constraint Jacobian whatever the dof count: MuJoCo's "auto" picks dense below 60 dofs, and a
+    # single-operation scene (chair op 2: 4 bodies and the gripper, 31 dofs) ran 2.5x slower dense through
+    # a face-to-face seat of hundreds of contacts.
+    spec.option.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE
     spec.visual.global_.offwidth, spec.visual.global_.offheight = 640, 480
     world = spec.worldbody
     add_environment(spec)
@@ -134,6 +156,8 @@ def build_model(
 
     parked = {}
     for i, pid in enumerate(task.graph.part_by_id):
+        if pid not in keep:
+            continue
         pose = task.parts[pid].pose
         parked[pid] = add_part(
             spec,
@@ -146,18 +170,23 @@ def build_model(
         inst for e in task.graph.connections for inst in e.instances if inst.type != "mortise_tenon"
     ]
     for j, inst in enumerate(connectors):
+        if inst.id not in keep:
+            continue
         add_connector(spec, world, task, inst.id, Pose(np.eye(3), PARKING + np.array([j * 0.05, 1.0, 0.0])))
     gripper.build(spec)
 
-    body_names = [*task.graph.part_by_id, *(i.id for i in connectors)]
+    connectors = [i for i in connectors if i.id in keep]
+    body_names = [*(p for p in task.graph.part_by_id if p in keep), *(i.id for i in connectors)]
     for a, b in connection_pairs(task):
+        if a not in keep or b not in keep:
+            continue
         _weld(spec, f"weld/{a}/{b}", a, b)
     for name in body_names:
         _weld(spec, f"fixture/{name}", "world", name)
         _weld(spec, f"grasp/{name}", gripper.flange_name, name)
 
     # Helical slots: a child of the threaded part at the pilot hole's mouth, z out of the hole.
-    for inst in (i for i in connectors if i.type == "screw"):
+    for inst in (i for i in connectors if i.type == "screw" and i.attachment_1.part in keep):
         a1 = task.graph.part_by_id[inst.attachment_1.part].attachment_by_id[inst.attachment_1.point]
         pitch = task.graph.connector_by_id[inst.connector or ""].pitch or 1.0
         slot = parked[inst.attachment_1.part].add_body(
@@ -206,6 +235,7 @@ def _index(model: mujoco.MjModel, task: Task, body_names: list[str], gripper: Fl
         ids = np.nonzero((model.geom_bodyid == b) & (model.geom_group == collision_group))[0]
         geoms[n] = ids
     sites = {model.site(i).name: i for i in range(model.nsite)}
+    eq_names = {model.eq(i).name for i in range(model.neq)}
     pair_weld, fixture, grasp = {}, {}, {}
     for i in range(model.neq):
         name = model.eq(i).name
@@ -220,7 +250,7 @@ def _index(model: mujoco.MjModel, task: Task, body_names: list[str], gripper: Fl
     slots = {}
     for e in task.graph.connections:
         for inst in e.instances:
-            if inst.type != "screw":
+            if inst.type != "screw" or f"slot/{inst.id}" not in eq_names:
                 continue
             hinge, slide = model.joint(f"{inst.id}/slot_hinge"), model.joint(f"{inst.id}/slot_slide")
             pitch = task.graph.connector_by_id[inst.connector or ""].pitch or 1.0

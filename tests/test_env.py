@@ -441,3 +441,25 @@ def test_connection_states_are_reported():
     assert set(info["all_connections"]) == set(range(11))
     _engage(env)
     assert env.ground_truth().connections == {"sc1": State.ENGAGED}
+
+
+def test_a_single_operation_scene_holds_only_what_the_operation_touches():
+    task = load_task("chair")
+    op = task.graph.operations()[16]  # the seat: late in the chair, most bodies elsewhere
+    env = AssemblyEnv(task, operation=16)
+    assert set(env.index.bodies) == {*op.fixed, *op.held}
+    full = AssemblyEnv(task)
+    assert len(full.index.bodies) > len(env.index.bodies)
+    assert env.model.nv < full.model.nv and env.model.ngeom < full.model.ngeom
+    # the earlier operations are still fastened as designed: the oracle seats the part on the real component
+    _, info = run_episode(env, Oracle(), seed=3)
+    assert env.outcome().success and all(info["operation_success"][k] for k in range(16))
+    assert env.model.opt.jacobian == mujoco.mjtJacobian.mjJAC_SPARSE
+
+
+def test_build_model_rejects_unknown_bodies_and_names_the_valid_ones():
+    from connector_envs.gripper import FloatingGripper, GripperConfig
+    from connector_envs.model import build_model
+
+    with pytest.raises(KeyError, match=r"valid: .*side_frame_left"):
+        build_model(load_task("chair"), FloatingGripper(GripperConfig()), bodies=["side_frame_left", "nope"])
