@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,assets,dev,ray]"
 	@touch $(STAMP)
 
-# The main job: a quick leaderboard (2 trials per operation, all tasks and strategies, ~5 min on 2 cores).
+# The main job: a quick leaderboard (2 trials per operation, all tasks and strategies, ~1.5 min on 2 cores).
 run: $(STAMP)
 	$(BIN)/connector-envs leaderboard --trials 2 --workers 2 --out out/leaderboard
 

@@ -21,6 +21,7 @@ from pathlib import Path
 import gymnasium
 import mujoco
 import numpy as np
+from docsection import write_section
 
 from connector_envs.benchmark.seeds import env_seed
 from connector_envs.env import AssemblyEnv
@@ -44,10 +45,13 @@ def anchor_speed(steps: int = 4000) -> float:
     return steps * model.opt.timestep / (time.perf_counter() - t0)
 
 
-def workload_speed(task: str, operation: int, trials: int) -> dict[str, float]:
+def workload_speed(
+    task: str, operation: int, trials: int, fixture: str = "static", multiccd: bool | None = None
+) -> dict[str, float]:
     """Grid Search trials on one operation: sim s per wall s of ``env.step`` and of raw ``mj_step`` on the
-    same recorded states, the mean contact count and the successes."""
-    env = AssemblyEnv(task, operation=operation)
+    same recorded states, the mean contact count and the successes. ``fixture`` is the env's; ``multiccd``
+    overrides the env's choice of contact points per pair (None: the env's)."""
+    env = AssemblyEnv(task, operation=operation, **({"fixture": fixture} if fixture != "static" else {}))
     wrapped = HideGroundTruth(env)
     model, data = env.model, env.data
     states, eq_data, contacts = [], [], []
@@ -55,6 +59,10 @@ def workload_speed(task: str, operation: int, trials: int) -> dict[str, float]:
     for seed in range(trials):  # tuning seeds: nothing here is a leaderboard result
         strategy = GridSearch(seed=seed)
         obs, info = wrapped.reset(seed=env_seed(task, operation, seed))
+        if multiccd is not None:  # (imported here: older checkouts, run by speed_history.py, lack it)
+            from connector_envs.model import set_multiple_contact_points
+
+            set_multiple_contact_points(model.opt, multiccd)
         strategy.reset(obs, info)
         done = False
         while not done:
@@ -94,7 +102,7 @@ def machine() -> str:
     return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, MuJoCo {mujoco.__version__}"
 
 
-def report(trials: int) -> str:
+def report(trials: int, fixture: str = "static", multiccd: bool | None = None) -> str:
     anchor = anchor_speed()
     lines = [
         f"Anchor: raw `mj_step` of Gymnasium's `humanoid.xml`, {anchor:.1f} simulated s per wall s "
@@ -105,7 +113,7 @@ def report(trials: int) -> str:
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for task, op in WORKLOADS:
-        r = workload_speed(task, op, trials)
+        r = workload_speed(task, op, trials, fixture, multiccd)
         anchor_after = anchor_speed()  # the machine may change pace: average the anchor around the run
         ratio = r["env"] / ((anchor + anchor_after) / 2)
         lines.append(
@@ -116,23 +124,16 @@ def report(trials: int) -> str:
     return "\n".join(lines)
 
 
-def write_section(path: Path, name: str, text: str) -> None:
-    """Replace the text between ``<!-- begin NAME -->`` and ``<!-- end NAME -->`` in ``path``."""
-    begin, end = f"<!-- begin {name} -->", f"<!-- end {name} -->"
-    doc = path.read_text()
-    if begin not in doc or end not in doc:
-        raise ValueError(f"{path} has no {begin} ... {end} section")
-    head, rest = doc.split(begin, 1)
-    _, tail = rest.split(end, 1)
-    path.write_text(f"{head}{begin}\n{text}\n{end}{tail}")
-
-
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=3)
     parser.add_argument("--write", type=Path, help="also write the table into this file's env-speed section")
+    parser.add_argument("--fixture", default="static", choices=("static", "weld"), help="the env's fixture")
+    parser.add_argument(
+        "--multiccd", choices=("on", "off"), help="force MuJoCo's multiccd (default: the env's choice)"
+    )
     args = parser.parse_args()
-    table = report(args.trials)
+    table = report(args.trials, args.fixture, None if args.multiccd is None else args.multiccd == "on")
     print(table)
     if args.write:
         write_section(args.write, "env-speed", table)

@@ -21,6 +21,8 @@ from collections import defaultdict
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from docsection import write_section
+
 from connector_envs.benchmark.records import TrialKey, load_records
 from connector_envs.benchmark.runner import run_trial
 
@@ -33,6 +35,7 @@ def main() -> int:
     parser.add_argument("--per-cell", type=int, default=2)
     parser.add_argument("--all", action="store_true", help="rerun every record")
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--write", type=Path, help="also write a summary into this file's validity section")
     args = parser.parse_args()
     cells = defaultdict(list)
     for r in sorted(load_records(args.records), key=lambda r: (r.seed, r.operation)):
@@ -46,10 +49,13 @@ def main() -> int:
     with ProcessPoolExecutor(args.workers) as pool:
         rerun = list(pool.map(run_trial, keys, [r.perturbation for r in sample], chunksize=4))
     differ = flipped = 0
+    flips = []
     for r, new in zip(sample, rerun, strict=True):
         same = all(math.isclose(getattr(new, f), getattr(r, f), rel_tol=1e-9, abs_tol=1e-12) for f in FIELDS)
         differ += not same
         flipped += new.success != r.success
+        if new.success != r.success:
+            flips.append((r, new))
         mark = (
             "same"
             if same
@@ -62,7 +68,29 @@ def main() -> int:
         )
         print(f"{r.task} op {r.operation} {r.strategy} seed {r.seed}: {mark}")
     print(f"{len(sample) - differ} of {len(sample)} records reproduced; success flipped in {flipped}")
+    if args.write:
+        write_section(args.write, "validity", summary(args.records, sample, differ, flips))
     return 1 if differ else 0
+
+
+def summary(records: Path, sample: list, differ: int, flips: list) -> str:
+    """Markdown: how many records reproduced, and every flipped success."""
+    to_success = sum(new.success for _, new in flips)
+    lines = [
+        f"Rerun of the {len(sample)} records of `{records}`: {len(sample) - differ} reproduced exactly; "
+        f"{len(flips)} successes flipped ({to_success} to success, {len(flips) - to_success} to failure); "
+        f"{sum(r.success for r in sample)} successes then, "
+        f"{sum(r.success for r in sample) + 2 * to_success - len(flips)} now.",
+    ]
+    if flips:
+        lines += ["", "| task | op | strategy | seed | then: steps, error (mm) | now: steps, error (mm) |"]
+        lines.append("|---|---|---|---|---|---|")
+        for r, new in flips:
+            lines.append(
+                f"| {r.task} | {r.operation} | {r.strategy} | {r.seed} | {r.steps}, "
+                f"{r.translation_error * 1e3:.2f} | {new.steps}, {new.translation_error * 1e3:.2f} |"
+            )
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -11,6 +11,9 @@ from .registry import INSERTION_BUDGET, SCREW_BUDGET
 #: Default weight of the dense distance reward: -1 per cm of distance to the target, per step.
 DISTANCE_WEIGHT = 100.0
 RENDER_MODES = ("human", "rgb_array")
+#: How a single-operation episode holds its fixed component: as static bodies, or as free bodies on soft
+#: fixture welds (what the full task does, where the fixed component changes from one operation to the next).
+FIXTURES = ("static", "weld")
 #: Float arguments that must be >= 0, and those that must be > 0.
 NON_NEGATIVE = (
     "perturbation",
@@ -47,6 +50,7 @@ class EnvConfig:
     render_mode: str | None = None
     width: int = 480
     height: int = 360
+    fixture: str = "static"
 
     def __post_init__(self) -> None:
         for name in NON_NEGATIVE + POSITIVE:
@@ -64,6 +68,8 @@ class EnvConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value > 0):
                 raise ValueError(f"{name} must be a positive int, got {value!r}")
+        if self.fixture not in FIXTURES:
+            raise ValueError(f"fixture must be one of {list(FIXTURES)}, got {self.fixture!r}")
         if self.render_mode is not None and self.render_mode not in RENDER_MODES:
             raise ValueError(
                 f"render_mode must be one of {list(RENDER_MODES)} or None, got {self.render_mode!r}"

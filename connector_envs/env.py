@@ -41,7 +41,7 @@ from .mechanics import (
     set_weld,
     welded_groups,
 )
-from .model import PARKING, build_model
+from .model import PARKING, build_model, set_multiple_contact_points
 from .planning import OperationPlan, design_poses, plan_operation
 from .registry import INSERTION_BUDGET, SCREW_BUDGET, TASKS
 from .rewards import reward_terms, zero_terms
@@ -143,7 +143,9 @@ class AssemblyEnv(gym.Env):
     (reward per m of distance), ``time_penalty`` (reward per step), ``sensor_noise`` (scale of the seeded
     Gaussian noise on the wrench and proprioceptive observations, 1 = a Robotiq FT 300-S wrist sensor and
     a UR-class arm's encoders, :data:`~connector_envs.contract.SENSOR_NOISE`; 0 = exact, for debugging),
-    ``render_mode`` (``"rgb_array"`` or ``"human"``), ``width``, ``height``.
+    ``render_mode`` (``"rgb_array"`` or ``"human"``), ``width``, ``height``, ``fixture`` (how a
+    single-operation episode holds its fixed component: ``"static"``, bodies without joints, or ``"weld"``,
+    free bodies on fixture welds as in the full task).
 
     ## Version History
     * v0: initial release.
@@ -170,6 +172,7 @@ class AssemblyEnv(gym.Env):
         render_mode: str | None = None,
         width: int = 480,
         height: int = 360,
+        fixture: str = "static",
     ):
         if isinstance(task, str) and task not in TASKS:
             raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)} (or a Task)")
@@ -194,6 +197,7 @@ class AssemblyEnv(gym.Env):
             render_mode,
             width,
             height,
+            fixture,
         )
         self.config.check_operation(len(self._ops))
         cfg = self.config
@@ -208,13 +212,14 @@ class AssemblyEnv(gym.Env):
         self.gripper = FloatingGripper(
             GripperConfig(), held_mass=heaviest, visual_scale=float(np.clip(extent / 0.4, 0.1, 1.0))
         )
-        # A single-operation episode simulates only what the operation touches (see build_model).
-        scene = (
-            None
-            if self.operation is None
-            else {*self._ops[self.operation].fixed, *self._ops[self.operation].held}
-        )
-        self.model, self.index = build_model(self.task, self.gripper, cfg.timestep, scene)
+        # A single-operation episode simulates only what the operation touches, its fixed component static
+        # unless asked otherwise (see build_model).
+        scene: set[str] | None = None
+        static: tuple[str, ...] = ()
+        if self.operation is not None:
+            op = self._ops[self.operation]
+            scene, static = {*op.fixed, *op.held}, (op.fixed if cfg.fixture == "static" else ())
+        self.model, self.index = build_model(self.task, self.gripper, cfg.timestep, scene, static)
         self.data = mujoco.MjData(self.model)
         idx = self.index
         for body in idx.bodies.values():
@@ -239,7 +244,7 @@ class AssemblyEnv(gym.Env):
         self._noise_rng = np.random.default_rng(0)
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
-        self._k = 0
+        self._k = 0 if self.operation is None else self.operation
 
     # ---- episode -------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -265,6 +270,10 @@ class AssemblyEnv(gym.Env):
         return plan
 
     def _set_body(self, name: str, pose: Pose) -> None:
+        if name in self.index.static:  # no joint: the model holds its pose
+            b = self.index.bodies[name]
+            self.model.body_pos[b], self.model.body_quat[b] = pose.t, quat(pose.R)
+            return
         a = self.index.qadr[name]
         self.data.qpos[a : a + 3] = pose.t
         self.data.qpos[a + 3 : a + 7] = quat(pose.R)
@@ -323,7 +332,8 @@ class AssemblyEnv(gym.Env):
         self.gripper.place(data, flange_at)
         mujoco.mj_kinematics(model, data)
         for b in [*op.fixed, *others]:
-            set_weld(model, data, idx.fixture[b])
+            if b not in idx.static:
+                set_weld(model, data, idx.fixture[b])
         set_weld(model, data, idx.grasp[plan.grasp])
         for b, bits in [
             *((b, FIXED_BITS) for b in op.fixed),
@@ -331,6 +341,7 @@ class AssemblyEnv(gym.Env):
             *((b, PARKED_BITS) for b in others),
         ]:
             model.geom_contype[idx.geoms[b]], model.geom_conaffinity[idx.geoms[b]] = bits
+        set_multiple_contact_points(model.opt, op.stage == "fastening")
         mujoco.mj_forward(model, data)
         self._flange_start = self.gripper.flange_pose(data).R.copy()
         self._offset = offset

@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Collection
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -51,21 +52,22 @@ class SceneIndex:
     """Every id the environment needs, looked up once after compiling."""
 
     bodies: dict[str, int]
-    qadr: dict[str, int]  # free joint qpos address per body
+    qadr: dict[str, int]  # free joint qpos address per body (static bodies have none)
     dadr: dict[str, int]  # free joint dof address per body
     geoms: dict[str, np.ndarray]  # collision geoms per body
     sites: dict[str, int]  # "<body>/<attachment>"
     pair_weld: dict[frozenset[str], int]  # connection weld per body pair
-    fixture: dict[str, int]  # body <-> world weld per body
-    grasp: dict[str, int]  # flange <-> body weld per body
+    fixture: dict[str, int]  # body <-> world weld per free body
+    grasp: dict[str, int]  # flange <-> body weld per free body
     slots: dict[str, Slot]  # per screw instance
     table: int
     camera: int
     all_welds: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    static: frozenset[str] = frozenset()  # bodies without a joint (a single operation's fixed component)
 
     @property
     def free_bodies(self) -> tuple[str, ...]:
-        """The parts and connectors, in a fixed order."""
+        """The parts and connectors with a free joint, in a fixed order."""
         return tuple(self.dadr)
 
     @cached_property
@@ -106,11 +108,27 @@ def connection_pairs(task: Task) -> list[tuple[str, str]]:
     return pairs
 
 
+def set_multiple_contact_points(option: Any, on: bool) -> None:
+    """MuJoCo's multiccd in a model's or a spec's ``option``: up to 4 contact points per pair of convex
+    pieces (on) or one (off).
+
+    Off for insertions: every body in a scene is welded (fixture, connection) or held by the gripper, so
+    no contact has to keep a body from rocking, and a face-to-face seat is still carried by one point per
+    pair of the many pieces its faces are made of (the chair backrest: ~120 points instead of ~460, 2.4x
+    faster through that operation). On for fastenings: a screw's head and shank bear on rings and lines of
+    contact, and with one point per pair a fastened shoe-shelf screw turned 13 mrad under 1 N m instead of
+    2 (benchmarks/connection_hold.py); screwing gained nothing from it anyway.
+    """
+    flag = int(mujoco.mjtDisableBit.mjDSBL_MULTICCD)
+    option.disableflags = option.disableflags & ~flag if on else option.disableflags | flag
+
+
 def build_model(
     task: Task,
     gripper: FloatingGripper,
     timestep: float = 0.002,
     bodies: Collection[str] | None = None,
+    static: Collection[str] = (),
 ) -> tuple[mujoco.MjModel, SceneIndex]:
     """Compile the task's simulation model and index it.
 
@@ -118,6 +136,11 @@ def build_model(
     (default: all). A single-operation episode needs only its fixed and held components: every other body
     would wait in the parking lot touching nothing, and still cost its dofs, weld rows and geoms in every
     substep (the chair's op 2 ran 1.4x slower with its 30 parked bodies than without them).
+
+    ``static`` bodies get no joint (their pose is the model's ``body_pos`` / ``body_quat``), no fixture or
+    grasp weld and no weld to another static body: a fixed component that never moves during its
+    operation. On fixture welds the last chair operations (a screw into the assembled chair: 22 fixed
+    bodies, 122 dofs, 318 weld rows) ran at a third of the speed of the first ones.
     """
     everything = [
         *task.graph.part_by_id,
@@ -127,12 +150,16 @@ def build_model(
     if unknown:
         raise KeyError(f"unknown bodies {unknown}; valid: {', '.join(everything)}")
     keep = set(everything if bodies is None else bodies)
+    fixed = set(static)
+    if fixed - keep:
+        raise KeyError(f"static bodies {sorted(fixed - keep)} are not in the scene")
     spec = new_spec(task.name, timestep)
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST  # stiff servos and welds
     # Sparse constraint Jacobian whatever the dof count: MuJoCo's "auto" picks dense below 60 dofs, and a
     # single-operation scene (chair op 2: 4 bodies and the gripper, 31 dofs) ran 2.5x slower dense through
     # a face-to-face seat of hundreds of contacts.
     spec.option.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE
+    set_multiple_contact_points(spec.option, False)
     spec.visual.global_.offwidth, spec.visual.global_.offheight = 640, 480
     world = spec.worldbody
     add_environment(spec)
@@ -165,6 +192,7 @@ def build_model(
             task.graph,
             task.parts[pid],
             pose.__class__(pose.R, PARKING + np.array([i, 0.0, 0.0])),
+            free=pid not in fixed,
         )
     connectors = [
         inst for e in task.graph.connections for inst in e.instances if inst.type != "mortise_tenon"
@@ -172,21 +200,32 @@ def build_model(
     for j, inst in enumerate(connectors):
         if inst.id not in keep:
             continue
-        add_connector(spec, world, task, inst.id, Pose(np.eye(3), PARKING + np.array([j * 0.05, 1.0, 0.0])))
+        add_connector(
+            spec,
+            world,
+            task,
+            inst.id,
+            Pose(np.eye(3), PARKING + np.array([j * 0.05, 1.0, 0.0])),
+            free=inst.id not in fixed,
+        )
     gripper.build(spec)
 
     connectors = [i for i in connectors if i.id in keep]
     body_names = [*(p for p in task.graph.part_by_id if p in keep), *(i.id for i in connectors)]
     for a, b in connection_pairs(task):
-        if a not in keep or b not in keep:
+        if a not in keep or b not in keep or {a, b} <= fixed:
             continue
         _weld(spec, f"weld/{a}/{b}", a, b)
     for name in body_names:
-        _weld(spec, f"fixture/{name}", "world", name)
-        _weld(spec, f"grasp/{name}", gripper.flange_name, name)
+        if name not in fixed:
+            _weld(spec, f"fixture/{name}", "world", name)
+            _weld(spec, f"grasp/{name}", gripper.flange_name, name)
 
     # Helical slots: a child of the threaded part at the pilot hole's mouth, z out of the hole.
-    for inst in (i for i in connectors if i.type == "screw" and i.attachment_1.part in keep):
+    # (a static screw is fastened already: it needs no slot)
+    for inst in (
+        i for i in connectors if i.type == "screw" and i.attachment_1.part in keep and i.id not in fixed
+    ):
         a1 = task.graph.part_by_id[inst.attachment_1.part].attachment_by_id[inst.attachment_1.point]
         pitch = task.graph.connector_by_id[inst.connector or ""].pitch or 1.0
         slot = parked[inst.attachment_1.part].add_body(
@@ -221,14 +260,21 @@ def build_model(
         _weld(spec, f"slot/{inst.id}", f"{inst.id}/slot", inst.id)
 
     model = spec.compile()
-    index = _index(model, task, body_names, gripper)
+    index = _index(model, task, body_names, gripper, frozenset(fixed))
     return model, index
 
 
-def _index(model: mujoco.MjModel, task: Task, body_names: list[str], gripper: FloatingGripper) -> SceneIndex:
+def _index(
+    model: mujoco.MjModel,
+    task: Task,
+    body_names: list[str],
+    gripper: FloatingGripper,
+    static: frozenset[str],
+) -> SceneIndex:
     bodies = {n: model.body(n).id for n in body_names}
-    qadr = {n: int(model.jnt_qposadr[model.body_jntadr[bodies[n]]]) for n in body_names}
-    dadr = {n: int(model.jnt_dofadr[model.body_jntadr[bodies[n]]]) for n in body_names}
+    free = [n for n in body_names if n not in static]
+    qadr = {n: int(model.jnt_qposadr[model.body_jntadr[bodies[n]]]) for n in free}
+    dadr = {n: int(model.jnt_dofadr[model.body_jntadr[bodies[n]]]) for n in free}
     geoms = {}
     collision_group = 3
     for n, b in bodies.items():
@@ -281,4 +327,5 @@ def _index(model: mujoco.MjModel, task: Task, body_names: list[str], gripper: Fl
         model.geom("table").id,
         model.camera("track").id,
         welds,
+        static,
     )

@@ -69,7 +69,8 @@ def operation_welds(task: Task, index: SceneIndex, op: Operation) -> list[int]:
             frozenset((inst.id, inst.attachment_2.part)),
             frozenset((inst.attachment_1.part, inst.attachment_2.part)),
         }
-    return [index.pair_weld[p] for p in sorted(pairs, key=sorted)]
+    # a pair of static bodies has no weld: nothing moves them
+    return [index.pair_weld[p] for p in sorted(pairs, key=sorted) if p in index.pair_weld]
 
 
 def plan_operation(

@@ -130,7 +130,8 @@ LOAD_CASES = {
 @pytest.mark.parametrize("case", list(LOAD_CASES))
 def test_fastened_joint_holds_under_20N_and_1Nm(case):
     task, body, partner, freed, cut = LOAD_CASES[case]
-    env = AssemblyEnv(task, operation=len(load_task(task).graph.operations()) - 1)  # all else fastened
+    last = len(load_task(task).graph.operations()) - 1  # all else fastened, on fixture welds to free them
+    env = AssemblyEnv(task, operation=last, fixture="weld")
     env.reset(seed=0)
     for b in freed:
         env.data.eq_active[env.index.fixture[b]] = 0
@@ -463,3 +464,25 @@ def test_build_model_rejects_unknown_bodies_and_names_the_valid_ones():
 
     with pytest.raises(KeyError, match=r"valid: .*side_frame_left"):
         build_model(load_task("chair"), FloatingGripper(GripperConfig()), bodies=["side_frame_left", "nope"])
+
+
+@pytest.mark.parametrize(("task", "operation"), [("chair", 17), ("plane", 9)])
+def test_a_static_fixed_component_sits_where_the_welded_one_does(task, operation):
+    static, welded = (AssemblyEnv(task, operation=operation, fixture=f) for f in ("static", "weld"))
+    fixed = static.current_operation.fixed
+    assert set(static.index.static) == set(fixed) and not welded.index.static
+    assert static.model.nv < welded.model.nv
+    for env in (static, welded):
+        env.reset(seed=5)
+    for b in fixed:
+        a, w = body_pose(static.data, static.index.bodies[b]), body_pose(welded.data, welded.index.bodies[b])
+        assert np.allclose(a.t, w.t, atol=1e-9) and np.allclose(a.R, w.R, atol=1e-9)
+    assert np.allclose(static.ground_truth().hidden_offset, welded.ground_truth().hidden_offset)
+    for env in (static, welded):
+        run_episode(env, Oracle(), seed=5)
+        assert env.outcome().success
+
+
+def test_an_unknown_fixture_is_refused_with_the_valid_ones():
+    with pytest.raises(ValueError, match="static"):
+        AssemblyEnv("plane", operation=0, fixture="glue")

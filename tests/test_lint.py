@@ -22,10 +22,12 @@ def test_ruff(args):
 
 
 @pytest.mark.parametrize("script", sorted(p.name for p in (ROOT / "benchmarks").glob("*.py")))
-def test_benchmark_scripts_import(script):
-    """Benchmark scripts are not run by the suite; importing them at least catches a renamed API."""
+def test_benchmark_scripts_import(script, monkeypatch):
+    """Benchmark scripts are not run by the suite; importing them at least catches a renamed API. (Run
+    as scripts they see their own folder on sys.path, which holds their shared helpers.)"""
     import importlib.util
 
+    monkeypatch.syspath_prepend(str(ROOT / "benchmarks"))
     spec = importlib.util.spec_from_file_location(f"_bench_{script[:-3]}", ROOT / "benchmarks" / script)
     assert spec is not None and spec.loader is not None
     spec.loader.exec_module(importlib.util.module_from_spec(spec))
