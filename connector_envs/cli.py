@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .graph import GraphError, load_graph
+from .strategies.policy_files import UnsafePolicyFile
 
 
 def _graph_cmd(args: argparse.Namespace) -> int:
@@ -262,6 +263,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_reuse_argument(evp)
     evp.set_defaults(func=_evaluate_cmd)
 
+    cp = sub.add_parser(
+        "convert-policy",
+        help="convert a run's pickled observation statistics (*.pkl) to .npz, which loads without running code",
+    )
+    cp.add_argument("run", help="a run folder (every *vecnormalize*.pkl under it is converted, then removed)")
+    cp.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="required: converting unpickles the files, which runs any code their author put in them",
+    )
+    cp.set_defaults(func=_convert_policy_cmd)
+
     ev = sub.add_parser("extraction-eval", help="Table 1: Set / Pair matching of predicted connections")
     ev.add_argument("--predictions", help='JSON {"task": {"step": [["1A", "2C"], ...]}}')
     ev.add_argument("--repeats", type=int, default=200, help="draws per step for the random baselines")
@@ -279,13 +292,33 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _convert_policy_cmd(args: argparse.Namespace) -> int:
+    from .strategies.policy_files import PICKLE_WARNING, convert_run
+
+    run = Path(args.run)
+    if not run.is_dir():
+        raise FileNotFoundError(f"no run folder at {run}")
+    pickles = sorted(run.rglob("*vecnormalize*.pkl"))
+    if not args.trust_pickle:
+        print(
+            f"error: {len(pickles)} pickle(s) under {run}; converting means "
+            + PICKLE_WARNING.format(path="them")
+            + ". Pass --trust-pickle if you do.",
+            file=sys.stderr,
+        )
+        return 2
+    for npz in convert_run(run, warn=False):
+        print(f"wrote {npz}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     # Headless rendering: MuJoCo picks its OpenGL backend when first imported, so choose it here.
     os.environ.setdefault("MUJOCO_GL", "egl")
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (GraphError, FileNotFoundError, KeyError, ValueError) as exc:
+    except (GraphError, FileNotFoundError, KeyError, ValueError, UnsafePolicyFile) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

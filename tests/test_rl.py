@@ -31,8 +31,9 @@ def trained(tmp_path_factory):
 
 def test_short_training_saves_everything(trained):
     out = trained.parent
-    for name in ("model.zip", "vecnormalize.pkl", "progress.csv", "learning_curve.png", "config.yml"):
+    for name in ("model.zip", "vecnormalize.npz", "progress.csv", "learning_curve.png", "config.yml"):
         assert (out / name).stat().st_size > 0, name
+    assert not list(out.rglob("*.pkl"))  # no pickles left: every statistics file is .npz
     assert list((out / "checkpoints").glob("model_*.zip"))
     header = (out / "progress.csv").read_text().splitlines()[0]
     assert "time/total_timesteps" in header and "train/perturbation" in header  # the curriculum ran
@@ -44,19 +45,19 @@ def test_a_checkpoint_reloads_with_its_own_statistics_and_the_runs_inputs(traine
     checkpoint = sorted((trained.parent / "checkpoints").glob("model_*_steps.zip"))[0]
     policy, final = TrainedPolicy(checkpoint), TrainedPolicy(trained)
     assert policy.inputs == final.inputs and policy.inputs.time_feature  # from the run's config.yml
-    assert policy.rms is not None and policy.rms.count < final.rms.count  # statistics of fewer steps
+    assert policy.stats is not None and policy.stats.count < final.stats.count  # statistics of fewer steps
     env = AssemblyEnv("plane", operation=0)
     obs, info = env.reset(seed=10_000)
     policy.reset(obs, info)
     assert env.action_space.contains(policy.act(obs).astype(np.float32))
     best = TrainedPolicy(trained.parent / "best_model.zip")  # the callback's pick, with its own statistics
-    assert (trained.parent / "best_model_vecnormalize.pkl").exists()
-    assert best.rms is not None and best.rms.count < final.rms.count
+    assert (trained.parent / "best_model_vecnormalize.npz").exists()
+    assert best.stats is not None and best.stats.count < final.stats.count
 
 
 def test_saved_policy_reloads_and_evaluates_deterministically(trained, tmp_path):
     policy = TrainedPolicy(trained)
-    assert policy.rms is not None  # observation statistics came along
+    assert policy.stats is not None  # observation statistics came along
     kw = {
         "tasks": ["plane"],
         "strategies": [f"policy:{trained}"],
@@ -209,7 +210,7 @@ def test_residual_policy_trains_and_evaluates_with_the_same_inputs(tmp_path):
     again = load_hyperparams("ppo", "Connector/Plane-v0", path.parent / "hyperparams.yml", residual=True)
     assert again == {**saved["hyperparams"], **{k: v for k, v in saved["inputs"].items() if k != "residual"}}
     policy = TrainedPolicy(path, seed=10_000)
-    assert policy.model.observation_space.shape == (30,) and policy.model.action_space.shape == (3,)
+    assert policy.policy.observation_space.shape == (30,) and policy.policy.action_space.shape == (3,)
     with pytest.raises(RuntimeError, match="reset"):
         policy.act(np.zeros(23, np.float32))
     kw = {"tasks": ["plane"], "strategies": [f"policy:{path}", "grid"], "trials": 3, "operations": [1]}

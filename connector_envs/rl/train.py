@@ -14,6 +14,7 @@ import yaml
 
 from ..benchmark.seeds import EVAL_SEED_BASE, FIRST_LEADERBOARD_SEED, SEED_STRIDE
 from ..registry import ENV_IDS
+from ..strategies.policy_files import ObservationStats, convert_run
 from .inputs import HYPERPARAMETER_INPUTS, PolicyInputs, PolicyInputWrapper
 
 EXTRA_KEYS = {"n_envs", "normalize", "curriculum", "env_kwargs"} | HYPERPARAMETER_INPUTS
@@ -189,7 +190,8 @@ def _callbacks(
 
     cbs: list[Any] = [
         Progress(),
-        # checkpoints/model_N_steps.zip beside model_vecnormalize_N_steps.pkl (TrainedPolicy finds both)
+        # checkpoints/model_N_steps.zip beside model_vecnormalize_N_steps.pkl (SB3 writes pickles; the run
+        # converts them to .npz when it ends, and TrainedPolicy reads only .npz)
         CheckpointCallback(
             max(eval_freq, 1000), str(out / "checkpoints"), name_prefix="model", save_vecnormalize=True
         ),
@@ -198,12 +200,12 @@ def _callbacks(
         cbs.append(Curriculum())
 
     class SaveBestStats(BaseCallback):
-        """best_model.zip gets the observation statistics it was evaluated with (best_model_vecnormalize.pkl)."""
+        """best_model.zip gets the observation statistics it was evaluated with (best_model_vecnormalize.npz)."""
 
         def _on_step(self) -> bool:
             vec = self.model.get_vec_normalize_env()
             if vec is not None:
-                vec.save(str(out / "best_model_vecnormalize.pkl"))
+                ObservationStats.of(vec).save(out / "best_model_vecnormalize.npz")
             return True
 
     if eval_env is not None:
@@ -235,7 +237,7 @@ def train(
     progress: bool = True,
     residual: str | None = None,
 ) -> Path:
-    """Train and save ``out/model.zip`` (+ ``vecnormalize.pkl``, ``progress.csv``, ``learning_curve.png``,
+    """Train and save ``out/model.zip`` (+ ``vecnormalize.npz``, ``progress.csv``, ``learning_curve.png``,
     ``config.yml`` with the :class:`PolicyInputs` that evaluation rebuilds).
 
     Args:
@@ -306,7 +308,8 @@ def train(
     model.learn(total_timesteps=steps, callback=callbacks)
     model.save(out / "model.zip")
     if normalize:
-        env.save(str(out / "vecnormalize.pkl"))
+        ObservationStats.of(env).save(out / "vecnormalize.npz")
+    convert_run(out, warn=False)  # the checkpoints' statistics, pickled by SB3 in this process
     plot_learning_curve(out)
     env.close()
     eval_env.close()

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..contract import OBS_SIZE, public, screw_engaged
+from .policy_files import ObservationStats, UnsafePolicyFile, load_policy
 from .search import STRATEGIES
 
 
@@ -137,17 +138,19 @@ _CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
 
 
 def normalization_stats_for(model: Path) -> Path | None:
-    """The observation statistics saved with ``model``: ``PREFIX_vecnormalize_N_steps.pkl`` beside a
-    checkpoint ``PREFIX_N_steps.zip``, ``best_model_vecnormalize.pkl`` beside the evaluation callback's
+    """The observation statistics saved with ``model``: ``PREFIX_vecnormalize_N_steps.npz`` beside a
+    checkpoint ``PREFIX_N_steps.zip``, ``best_model_vecnormalize.npz`` beside the evaluation callback's
     ``best_model.zip`` (the statistics it was evaluated with), otherwise the run's final
-    ``vecnormalize.pkl``; None when there are none."""
+    ``vecnormalize.npz``; a legacy ``.pkl`` where no ``.npz`` is; None when there are none."""
     m = _CHECKPOINT.match(model.name)
     if m:
-        stats = model.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps.pkl")
-        return stats if stats.exists() else None
-    for stats in (model.with_name(f"{model.stem}_vecnormalize.pkl"), model.parent / "vecnormalize.pkl"):
-        if stats.exists():
-            return stats
+        candidates = [model.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps")]
+    else:
+        candidates = [model.with_name(f"{model.stem}_vecnormalize"), model.parent / "vecnormalize"]
+    for stem in candidates:
+        for suffix in (".npz", ".pkl"):
+            if stem.with_suffix(suffix).exists():
+                return stem.with_suffix(suffix)
     return None
 
 
@@ -156,41 +159,42 @@ class TrainedPolicy:
     beside it (:func:`normalization_stats_for`) when there are any, and seeing the env through the
     :class:`PolicyInputs` recorded in the run's ``config.yml`` (time feature,
     residual base strategy seeded with ``seed``). ``path`` may be a run's ``model.zip`` or
-    ``best_model.zip`` or one of its ``checkpoints/model_N_steps.zip``."""
+    ``best_model.zip`` or one of its ``checkpoints/model_N_steps.zip``.
+
+    Nothing is unpickled (:mod:`.policy_files`): the network is rebuilt from plain data and its weights
+    read as tensors only.
+
+    Raises:
+        FileNotFoundError: no file at ``path``.
+        UnsafePolicyFile: the statistics are a legacy pickle (convert them: ``connector-envs
+            convert-policy RUN_DIR --trust-pickle``, for files you trust).
+    """
 
     privileged = False
 
     def __init__(self, path: str | Path, seed: int = 0):
-        import pickle
-
         import yaml
-        from stable_baselines3 import PPO, SAC
 
         self.path = Path(path)
         if not self.path.is_file():
             raise FileNotFoundError(f"no trained policy at {self.path}")
         self.name = f"policy:{self.path}"
-        for cls in (PPO, SAC):
-            try:
-                self.model = cls.load(self.path, device="cpu")
-                break
-            except (ValueError, KeyError, TypeError):
-                continue
-        else:  # pragma: no cover
-            raise ValueError(f"{self.path} is neither a PPO nor a SAC model")
-        stats = normalization_stats_for(self.path)
-        self.rms = None
-        if stats is not None:
-            with stats.open("rb") as f:
-                venv = pickle.load(f)
-            self.rms, self.clip, self.eps = venv.obs_rms, venv.clip_obs, venv.epsilon
         configs = [
             d / "config.yml"
             for d in (self.path.parent, self.path.parent.parent)
             if (d / "config.yml").exists()
         ]
-        saved = yaml.safe_load(configs[0].read_text()) if configs else {}
-        self.inputs = PolicyInputs.from_dict((saved or {}).get("inputs"))
+        saved = (yaml.safe_load(configs[0].read_text()) if configs else {}) or {}
+        stats = normalization_stats_for(self.path)
+        if stats is not None and stats.suffix == ".pkl":
+            raise UnsafePolicyFile(
+                f"{stats} is a pickle, which runs code when loaded; if you trust it, convert it once with "
+                f"`connector-envs convert-policy {stats.parent} --trust-pickle` (writes .npz)"
+            )
+        self.stats = ObservationStats.load(stats) if stats is not None else None
+        hyper = saved.get("hyperparams") or {}
+        self.policy = load_policy(self.path, saved.get("algo"), hyper.get("policy_kwargs"))
+        self.inputs = PolicyInputs.from_dict(saved.get("inputs"))
         self.adapter = InputAdapter(self.inputs, seed)
         self._started = False
         self._first: np.ndarray | None = None
@@ -203,9 +207,7 @@ class TrainedPolicy:
             raise RuntimeError("call reset(obs, info) before act(obs)")
         # reset() built the input for the first observation (the base strategy acts once per observation)
         x, self._first = (self._first, None) if self._first is not None else (self.adapter.observe(obs), None)
-        if self.rms is not None:
-            x = np.clip((x - self.rms.mean) / np.sqrt(self.rms.var + self.eps), -self.clip, self.clip).astype(
-                np.float32
-            )
-        action, _ = self.model.predict(x, deterministic=True)
+        if self.stats is not None:
+            x = self.stats.normalize(x)
+        action, _ = self.policy.predict(x, deterministic=True)
         return self.adapter.action(np.asarray(action, dtype=np.float64))

@@ -1,0 +1,154 @@
+"""Saved policies read without running their code.
+
+An SB3 ``model.zip`` holds JSON (``data``, with some values cloudpickled under ``":serialized:"``) and
+PyTorch state dicts (``policy.pth``); SB3's own ``load`` unpickles both, and a ``vecnormalize.pkl`` is a
+pickle: loading either runs whatever code a stranger put in it. Here a policy is rebuilt instead from what
+is plain data:
+
+* the algorithm and its ``policy_kwargs`` from the run's ``config.yml`` (YAML, read with ``safe_load``) or
+  the zip's JSON (plain values only);
+* the observation and action spaces from the readable fields of the zip's JSON (shape, bounds);
+* the weights from ``policy.pth`` with ``torch.load(..., weights_only=True)`` (tensors only);
+* the observation statistics from ``*_vecnormalize*.npz`` (``numpy.load(..., allow_pickle=False)``).
+
+Legacy ``.pkl`` statistics are converted once, explicitly (:func:`convert_pickled_stats`, behind
+``--trust-pickle`` on the command line): that is the only place a pickle is ever opened, and only a file
+the user says they trust.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import warnings
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: What ``--trust-pickle`` means, said wherever it is used.
+PICKLE_WARNING = (
+    "unpickling {path}: a pickle runs any code its author put in it; convert only files you made or trust"
+)
+
+
+class UnsafePolicyFile(RuntimeError):
+    """A policy file can only be read by unpickling it (a legacy ``.pkl`` or serialized settings)."""
+
+
+@dataclass(frozen=True)
+class ObservationStats:
+    """VecNormalize's observation statistics: ``clip((x - mean) / sqrt(var + epsilon), -clip, clip)``."""
+
+    mean: np.ndarray
+    var: np.ndarray
+    clip: float
+    epsilon: float
+    count: float = 0.0  # observations the running statistics have seen
+
+    def normalize(self, x: np.ndarray) -> np.ndarray:
+        return np.clip((x - self.mean) / np.sqrt(self.var + self.epsilon), -self.clip, self.clip).astype(
+            np.float32
+        )
+
+    def save(self, path: Path) -> None:
+        np.savez(path, mean=self.mean, var=self.var, clip=self.clip, epsilon=self.epsilon, count=self.count)
+
+    @classmethod
+    def load(cls, path: Path) -> ObservationStats:
+        with np.load(path, allow_pickle=False) as f:
+            return cls(f["mean"], f["var"], float(f["clip"]), float(f["epsilon"]), float(f["count"]))
+
+    @classmethod
+    def of(cls, vec_normalize: Any) -> ObservationStats:
+        """The statistics of a live VecNormalize (what training saves)."""
+        rms = vec_normalize.obs_rms
+        return cls(
+            np.asarray(rms.mean),
+            np.asarray(rms.var),
+            float(vec_normalize.clip_obs),
+            float(vec_normalize.epsilon),
+            float(rms.count),
+        )
+
+
+def convert_pickled_stats(pkl: Path, remove: bool = True, warn: bool = True) -> Path:
+    """Convert a VecNormalize pickle into ``.npz`` beside it (and remove the pickle): run only on files you
+    trust (it unpickles them, with a warning saying so; ``warn=False`` for files this process just wrote)."""
+    import pickle
+
+    if warn:
+        warnings.warn(PICKLE_WARNING.format(path=pkl), stacklevel=2)
+    with pkl.open("rb") as f:
+        venv = pickle.load(f)
+    out = pkl.with_suffix(".npz")
+    ObservationStats.of(venv).save(out)
+    if remove:
+        pkl.unlink()
+    return out
+
+
+def convert_run(folder: Path, warn: bool = True) -> list[Path]:
+    """Convert every VecNormalize pickle under a run folder (trusted: see :func:`convert_pickled_stats`)."""
+    return [convert_pickled_stats(p, warn=warn) for p in sorted(folder.rglob("*vecnormalize*.pkl"))]
+
+
+def _space(entry: dict[str, Any]):  # -> gymnasium.spaces.Box
+    """A Box from the readable fields SB3 writes beside a serialized space."""
+    from gymnasium import spaces
+
+    if "Box" not in str(entry.get(":type:", "")):
+        raise UnsafePolicyFile(f"only Box spaces can be read without unpickling, got {entry.get(':type:')}")
+    shape = tuple(int(n) for n in entry["_shape"])
+    bounds = [
+        np.array(v.strip("[]").split() if isinstance(v, str) else v, dtype=np.float32).ravel()
+        for v in (entry["low"], entry["high"])
+    ]
+    if any(b.size != int(np.prod(shape)) for b in bounds):
+        raise UnsafePolicyFile(f"space bounds do not match its shape {shape}")
+    return spaces.Box(bounds[0].reshape(shape), bounds[1].reshape(shape), dtype=np.float32)
+
+
+def load_policy(path: Path, algo: str | None = None, policy_kwargs: dict[str, Any] | None = None):
+    """The SB3 policy network of ``path`` (a ``model.zip``), rebuilt without unpickling anything.
+
+    ``algo`` (``"ppo"`` or ``"sac"``) and ``policy_kwargs`` come from the run's ``config.yml`` when there is
+    one; otherwise ``policy_kwargs`` from the zip's JSON when it is plain, and the algorithm from the
+    policy class's module name.
+
+    Raises:
+        UnsafePolicyFile: something needed is only in pickled form.
+        ValueError: the file is not an SB3 model of a known algorithm.
+    """
+    import torch
+
+    with zipfile.ZipFile(path) as z:
+        names = set(z.namelist())
+        if not {"data", "policy.pth"} <= names:
+            raise ValueError(f"{path} is not an SB3 model (no data / policy.pth)")
+        data = json.loads(z.read("data"))
+        state = torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu", weights_only=True)
+    if policy_kwargs is None:
+        saved = data.get("policy_kwargs", {})
+        if not isinstance(saved, dict) or ":serialized:" in saved:
+            raise UnsafePolicyFile(
+                f"{path}: its policy_kwargs are pickled; give them in the run's config.yml"
+            )
+        policy_kwargs = saved
+    policy_kwargs = dict(policy_kwargs)
+    if algo is None:
+        module = str(data.get("policy_class", {}).get("__module__", ""))
+        algo = "sac" if "sac" in module else "ppo" if "common.policies" in module else None
+    obs_space, act_space = _space(data["observation_space"]), _space(data["action_space"])
+    if algo == "ppo":
+        from stable_baselines3.common.policies import ActorCriticPolicy as Policy
+    elif algo == "sac":
+        from stable_baselines3.sac.policies import SACPolicy as Policy
+    else:
+        raise ValueError(f"{path}: unknown algorithm {algo!r}; valid: ppo, sac")
+    policy = Policy(obs_space, act_space, lambda _: 0.0, **policy_kwargs)
+    policy.load_state_dict(state)
+    policy.set_training_mode(False)
+    return policy

@@ -1,0 +1,107 @@
+"""Saved policies load without running their code: a pickle payload in a policy's statistics or in its
+model zip never runs (positive controls: the same payload does run when the file is unpickled), and the
+policy rebuilt from plain data acts exactly as SB3's own loader would make it act."""
+
+from __future__ import annotations
+
+import base64
+import json
+import pickle
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from connector_envs.cli import main as cli
+from connector_envs.strategies.learned import TrainedPolicy
+from connector_envs.strategies.policy_files import UnsafePolicyFile
+
+pytest.importorskip("stable_baselines3")
+
+RUN = Path(__file__).resolve().parent.parent / "baselines" / "rl" / "residual_grid_plane_op9_500k"
+
+
+class _Payload:
+    """Unpickling this creates ``marker``: proof that code ran."""
+
+    def __init__(self, marker: Path):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (open, (self.marker, "w"))
+
+
+@pytest.fixture
+def run(tmp_path):
+    """A copy of a shipped run: model.zip, config.yml and its .npz statistics."""
+    out = tmp_path / "run"
+    out.mkdir()
+    for name in ("model.zip", "config.yml", "vecnormalize.npz"):
+        shutil.copy(RUN / name, out / name)
+    return out
+
+
+def test_a_pickle_payload_in_the_statistics_never_runs(run, tmp_path):
+    marker = tmp_path / "pwned"
+    (run / "vecnormalize.npz").unlink()
+    (run / "vecnormalize.pkl").write_bytes(pickle.dumps(_Payload(marker)))
+    with pytest.raises(UnsafePolicyFile, match="convert-policy"):
+        TrainedPolicy(run / "model.zip")
+    assert not marker.exists()
+    assert cli(["convert-policy", str(run)]) == 2 and not marker.exists()  # refused without --trust-pickle
+    with (run / "vecnormalize.pkl").open("rb") as f:  # positive control: the payload is live
+        pickle.load(f)
+    assert marker.exists()
+
+
+def test_a_pickle_payload_in_the_model_zip_never_runs(run, tmp_path):
+    marker = tmp_path / "pwned"
+    with zipfile.ZipFile(run / "model.zip") as z:
+        files = {n: z.read(n) for n in z.namelist()}
+    data = json.loads(files["data"])
+    data["lr_schedule"] = {
+        ":type:": "<class 'function'>",
+        ":serialized:": base64.b64encode(pickle.dumps(_Payload(marker))).decode(),
+    }
+    files["data"] = json.dumps(data).encode()
+    with zipfile.ZipFile(run / "model.zip", "w") as z:
+        for name, content in files.items():
+            z.writestr(name, content)
+    policy = TrainedPolicy(run / "model.zip")
+    assert not marker.exists() and policy.stats is not None
+    from stable_baselines3 import PPO
+
+    PPO.load(run / "model.zip", device="cpu")  # positive control: SB3's loader runs it
+    assert marker.exists()
+
+
+def test_the_rebuilt_policy_acts_as_sb3_loads_it(run):
+    from stable_baselines3 import PPO
+
+    safe = TrainedPolicy(run / "model.zip").policy
+    sb3 = PPO.load(run / "model.zip", device="cpu")
+    x = np.random.default_rng(0).normal(size=(64, safe.observation_space.shape[0])).astype(np.float32)
+    assert np.array_equal(safe.predict(x, deterministic=True)[0], sb3.predict(x, deterministic=True)[0])
+
+
+class _VecNormalize:
+    """What a pickled VecNormalize carries that matters here."""
+
+    def __init__(self):
+        from stable_baselines3.common.running_mean_std import RunningMeanStd
+
+        self.obs_rms = RunningMeanStd(shape=(30,))
+        self.obs_rms.mean[:] = 0.5
+        self.clip_obs, self.epsilon = 10.0, 1e-8
+
+
+def test_convert_policy_with_trust_writes_npz_that_loads(run, tmp_path):
+    (run / "vecnormalize.npz").unlink()
+    with (run / "vecnormalize.pkl").open("wb") as f:
+        pickle.dump(_VecNormalize(), f)
+    assert cli(["convert-policy", str(run), "--trust-pickle"]) == 0
+    assert not (run / "vecnormalize.pkl").exists()
+    policy = TrainedPolicy(run / "model.zip")
+    assert policy.stats is not None and np.allclose(policy.stats.mean, 0.5)
