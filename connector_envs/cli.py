@@ -65,6 +65,12 @@ def _add_reuse_argument(parser: argparse.ArgumentParser) -> None:
         help="copy matching trials from these records instead of running them again "
         "(e.g. baselines/leaderboard-full/trials.jsonl for the scripted rows)",
     )
+    parser.add_argument(
+        "--in-process",
+        action="store_true",
+        help="run strategies in the trial's process (a little faster; only for code you own). Default: each "
+        "in its own process, seeing only the observation and the public info",
+    )
 
 
 def _leaderboard_cmd(args: argparse.Namespace) -> int:
@@ -81,6 +87,7 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
         backend=args.backend,
         report_only=args.report_only,
         reuse=args.reuse,
+        isolate=not args.in_process,
     )
     print()
     print(markdown(board))
@@ -140,6 +147,7 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
         workers=args.workers,
         operations=[args.operation],
         reuse=args.reuse,
+        isolate=not args.in_process,
     )
     print(markdown(board))
     return 0

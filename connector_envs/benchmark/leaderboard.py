@@ -35,6 +35,7 @@ def run_leaderboard(
     operations: Sequence[int] | None = None,
     report_only: bool = False,
     reuse: Sequence[Path] = (),
+    isolate: bool = True,
 ) -> dict[str, Any]:
     """Run (or resume) the protocol and write the aggregates; returns the leaderboard dictionary.
 
@@ -54,6 +55,9 @@ def run_leaderboard(
             scripted rows of a full protocol run beside a new policy. Trials are deterministic for a seed,
             so this is exact as long as the strategies and the simulation have not changed since; how many
             were copied is in ``settings["reused"]``.
+        isolate: Run each strategy in its own process, where it sees only the observation and the public
+            info (:mod:`connector_envs.strategies.isolated`); False runs it in the trial's process (a little
+            faster, for code you own; required by the thread backend).
 
     Raises:
         FileNotFoundError: a ``reuse`` file does not exist (before anything is written), or
@@ -103,7 +107,7 @@ def run_leaderboard(
                 sink.flush()
                 bar.update(len(records))
 
-            run_batches(batches_of(todo), perturbation, workers, backend, write)
+            run_batches(batches_of(todo), perturbation, workers, backend, write, isolate)
         bar.close()
     records = [r for r in load_records(path) if current(r)]
     if report_only and not records:

@@ -12,7 +12,7 @@ from typing import Any
 
 from ..env import AssemblyEnv
 from ..strategies import STRATEGIES, HideGroundTruth, run_episode
-from ..strategies.learned import TrainedPolicy
+from ..strategies.isolated import IsolatedStrategy, is_strategy_name, make_strategy
 from ..task import load_task
 from .records import TrialKey, TrialRecord, model_fingerprint
 from .seeds import env_seed, trial_seed
@@ -25,38 +25,36 @@ def check_strategy_names(names: Sequence[str]) -> None:
     """Check strategy names before anything runs.
 
     Raises:
-        KeyError: A name is neither a scripted strategy nor ``policy:PATH`` (the message lists the valid ones).
+        KeyError: A name is neither a scripted strategy, ``policy:PATH`` nor ``py:module:Class`` (the
+            message lists the valid ones).
         FileNotFoundError: A ``policy:PATH`` names no file.
     """
-    bad = [n for n in names if n not in STRATEGIES and not n.startswith("policy:")]
+    bad = [n for n in names if not is_strategy_name(n) or (n.startswith("py:") and n.count(":") != 2)]
     if bad:
-        raise KeyError(f"unknown strategies {bad}; valid: {', '.join(STRATEGIES)} or policy:PATH/model.zip")
+        raise KeyError(
+            f"unknown strategies {bad}; valid: {', '.join(STRATEGIES)}, policy:PATH/model.zip or py:module:Class"
+        )
     absent = [n for n in names if n.startswith("policy:") and not Path(n.removeprefix("policy:")).is_file()]
     if absent:
         raise FileNotFoundError(f"no saved model at {[n.removeprefix('policy:') for n in absent]}")
 
 
-def make_strategy(name: str, seed: int) -> Any:
-    """A fresh strategy by leaderboard name (a scripted one or ``policy:PATH``), seeded."""
-    check_strategy_names([name])
-    if name in STRATEGIES:
-        return STRATEGIES[name](seed=seed)
-    return TrainedPolicy(name.removeprefix("policy:"), seed=seed)
-
-
 _ENVS: dict[tuple[str, int, float], Any] = {}
 
 
-def run_trial(key: TrialKey, perturbation: float = 0.003) -> TrialRecord:
-    """One trial: the strategy sees the env only through :class:`~connector_envs.strategies.HideGroundTruth`;
-    the record is made from the unwrapped env's ground truth."""
+def run_trial(key: TrialKey, perturbation: float = 0.003, isolate: bool = True) -> TrialRecord:
+    """One trial: the strategy sees the env only through :class:`~connector_envs.strategies.HideGroundTruth`,
+    from its own process unless ``isolate`` is False (:class:`~connector_envs.strategies.isolated.IsolatedStrategy`:
+    no object of this process is reachable from it); the record is made from the unwrapped env's ground
+    truth."""
     cache = (key.task, key.operation, perturbation)
     if cache not in _ENVS:  # one env per operation and worker: building a model costs ~50 ms
         _ENVS[cache] = HideGroundTruth(
             AssemblyEnv(key.task, operation=key.operation, perturbation=perturbation)
         )
     env = _ENVS[cache]
-    strategy = make_strategy(key.strategy, key.seed)
+    check_strategy_names([key.strategy])
+    strategy = IsolatedStrategy(key.strategy, key.seed) if isolate else make_strategy(key.strategy, key.seed)
     t0 = time.perf_counter()
     steps, _ = run_episode(env, strategy, seed=env_seed(key.task, key.operation, key.seed))
     outcome = env.unwrapped.outcome()  # ground truth, read by the runner, never by the strategy
@@ -78,8 +76,8 @@ def run_trial(key: TrialKey, perturbation: float = 0.003) -> TrialRecord:
     )
 
 
-def run_batch(keys: list[TrialKey], perturbation: float) -> list[TrialRecord]:
-    return [run_trial(k, perturbation) for k in keys]
+def run_batch(keys: list[TrialKey], perturbation: float, isolate: bool = True) -> list[TrialRecord]:
+    return [run_trial(k, perturbation, isolate) for k in keys]
 
 
 def trial_keys(
@@ -120,24 +118,29 @@ def run_batches(
     workers: int,
     backend: str,
     write: Callable[[list[TrialRecord]], None],
+    isolate: bool = True,
 ) -> None:
     """Run every batch and hand each batch's records to ``write`` (in order for the pools)."""
     if backend == "ray":
-        _run_ray(batches, perturbation, workers, write)
+        _run_ray(batches, perturbation, workers, write, isolate)
     elif workers == 1:
         for b in batches:
-            write(run_batch(b, perturbation))
+            write(run_batch(b, perturbation, isolate))
     else:
         pool_cls = ProcessPoolExecutor if backend == "process" else ThreadPoolExecutor
+        if backend == "thread" and isolate:
+            raise ValueError("--backend thread runs strategies in-process: pass isolate=False (--in-process)")
         with pool_cls(max_workers=workers) as pool:
             futures: list[Future[list[TrialRecord]]] = [
-                pool.submit(run_batch, b, perturbation) for b in batches
+                pool.submit(run_batch, b, perturbation, isolate) for b in batches
             ]
             for f in futures:
                 write(f.result())
 
 
-def _run_ray(batches: list[list[TrialKey]], perturbation: float, workers: int, write: Any) -> None:
+def _run_ray(
+    batches: list[list[TrialKey]], perturbation: float, workers: int, write: Any, isolate: bool
+) -> None:
     try:
         import ray
     except ImportError as exc:  # pragma: no cover - depends on the optional extra
@@ -152,7 +155,7 @@ def _run_ray(batches: list[list[TrialKey]], perturbation: float, workers: int, w
             log_to_driver=False,
         )
     remote = ray.remote(run_batch)
-    pending = [remote.remote(b, perturbation) for b in batches]
+    pending = [remote.remote(b, perturbation, isolate) for b in batches]
     while pending:
         ready, pending = ray.wait(pending, num_returns=1)
         write(ray.get(ready[0]))
