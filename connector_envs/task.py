@@ -124,6 +124,19 @@ def _pose(d: dict[str, Any]) -> Pose:
     return Pose(np.asarray(d["R"], dtype=float), np.asarray(d["t"], dtype=float))
 
 
+class TaskFolderError(ValueError):
+    """A task folder names a file outside itself (an absolute path, ``..`` or a symlink out)."""
+
+
+def _inside(folder: Path, relative: str, what: str) -> Path:
+    """``folder / relative``, which must resolve (symlinks followed) inside ``folder``."""
+    root = folder.resolve()
+    target = (folder / relative).resolve()
+    if Path(relative).is_absolute() or not target.is_relative_to(root):
+        raise TaskFolderError(f"{folder}/task.json: {what} {relative!r} is outside the task folder")
+    return target
+
+
 def _load_folder(folder: Path, graph: AssemblyGraph) -> Task:
     meta = json.loads((folder / "task.json").read_text())
     parts = {}
@@ -131,8 +144,10 @@ def _load_folder(folder: Path, graph: AssemblyGraph) -> Task:
         inertial = p["inertial"]
         parts[pid] = PartAsset(
             id=pid,
-            visual=folder / p["visual"],
-            collision=CollisionPieces.from_json(json.loads((folder / p["collision"]).read_text())),
+            visual=_inside(folder, p["visual"], f"parts.{pid}.visual"),
+            collision=CollisionPieces.from_json(
+                json.loads(_inside(folder, p["collision"], f"parts.{pid}.collision").read_text())
+            ),
             inertial=Inertial(inertial["mass"], np.asarray(inertial["com"]), np.asarray(inertial["inertia"])),
             pose=_pose(p["pose"]),
             material=p.get("material", "wood"),
@@ -142,7 +157,11 @@ def _load_folder(folder: Path, graph: AssemblyGraph) -> Task:
         raise ValueError(f"{folder}/task.json lacks parts {missing} that the graph names")
     connectors = {
         cid: ConnectorAsset(
-            cid, folder / c["visual"], c["mass"], c.get("head_diameter"), c.get("head_height")
+            cid,
+            _inside(folder, c["visual"], f"connectors.{cid}.visual"),
+            c["mass"],
+            c.get("head_diameter"),
+            c.get("head_height"),
         )
         for cid, c in meta.get("connectors", {}).items()
     }

@@ -269,6 +269,24 @@ RULES = [
     ("parts not a list", _set(["parts"], {"a": 1}), "parts", ["expected a list"]),
     ("wrong schema version", _set(["schema_version"], 2), "schema_version", ["unsupported version 2"]),
     ("empty id", _set(["parts", 0, "id"], ""), "parts[0].id", ["non-empty string"]),
+    ("id climbing out", _set(["parts", 0, "id"], "../../x"), "parts[0].id", ["letters, digits"]),
+    ("absolute id", _set(["parts", 0, "id"], "/etc/x"), "parts[0].id", ["letters, digits"]),
+    ("id with a slash", _set(["parts", 0, "id"], "a/b"), "parts[0].id", ["letters, digits"]),
+    ("id with NUL", _set(["parts", 0, "id"], "a\x00b"), "parts[0].id", ["letters, digits"]),
+    ("MuJoCo's world", _set(["parts", 0, "id"], "world"), "parts[0].id", ["not 'world'"]),
+    ("overlong id", _set(["parts", 0, "id"], "x" * 65), "parts[0].id", ["1-64"]),
+    (
+        "attachment id with a slash",
+        _set(["parts", 0, "attachments", 0, "id"], "h/1"),
+        "parts[0].attachments[0].id",
+        ["letters, digits"],
+    ),
+    (
+        "connector id climbing out",
+        _set(["connectors", 0, "id"], "../c"),
+        "connectors[0].id",
+        ["letters, digits"],
+    ),
 ]
 
 

@@ -182,3 +182,64 @@ def test_clearances_are_below_perturbation_and_success_threshold(task):
         assert CLEARANCE[c] < 0.2e-3  # a seated part can meet the 0.2 mm success threshold
     counts = Counter(a.kind for p in task.graph.parts for a in p.attachments)
     assert sum(counts.values()) > 0
+
+
+# ---- files a task folder names stay inside it ------------------------------------------------------------
+
+
+@pytest.fixture
+def plane_folder(tmp_path):
+    import shutil
+
+    from connector_envs.resources import graphs_dir
+
+    folder = tmp_path / "tasks" / "plane"
+    shutil.copytree(assets_dir() / "plane", folder)
+    shutil.copy(graphs_dir() / "plane.json", folder / "graph.json")
+    return folder
+
+
+def _edit_first_part(folder, key, value):
+    meta = json.loads((folder / "task.json").read_text())
+    first = next(iter(meta["parts"]))
+    meta["parts"][first][key] = value
+    (folder / "task.json").write_text(json.dumps(meta))
+    return first
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [("visual", "../outside.obj"), ("collision", "../../outside.json"), ("visual", "/etc/hostname")],
+)
+def test_a_task_folder_cannot_name_files_outside_itself(plane_folder, key, value):
+    from connector_envs.task import TaskFolderError, load_task
+
+    assert load_task(plane_folder).name == "plane"  # positive control: the copy loads as it is
+    part = _edit_first_part(plane_folder, key, value)
+    with pytest.raises(TaskFolderError, match=f"parts.{part}.{key}"):
+        load_task(plane_folder)
+
+
+def test_a_symlink_out_of_the_task_folder_is_refused(plane_folder, tmp_path):
+    from connector_envs.task import TaskFolderError, load_task
+
+    outside = tmp_path / "elsewhere.obj"
+    outside.write_text((plane_folder / "meshes" / "fuselage.obj").read_text())
+    link = plane_folder / "meshes" / "fuselage.obj"
+    link.unlink()
+    link.symlink_to(outside)
+    with pytest.raises(TaskFolderError, match="outside the task folder"):
+        load_task(plane_folder)
+
+
+def test_build_custom_task_refuses_ids_that_would_write_outside_out(tmp_path):
+    from connector_envs.custom import build_custom_task
+    from connector_envs.graph import GraphError
+    from connector_envs.resources import graphs_dir
+
+    graph = json.loads((graphs_dir() / "plane.json").read_text())
+    graph["parts"][0]["id"] = "../../escaped"
+    out = tmp_path / "deep" / "out"
+    with pytest.raises(GraphError, match="letters, digits"):
+        build_custom_task(graph, {}, out)
+    assert not out.exists() and not (tmp_path / "escaped.obj").exists()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 from .model import (
@@ -29,10 +30,26 @@ def validate_graph(g: AssemblyGraph) -> None:
     _check_connections(g)
 
 
+#: Ids become MuJoCo names, site names (``part/attachment``) and file names: letters, digits, ``_``, ``-``
+#: and ``.`` (not first), at most 64 characters, and not MuJoCo's ``world``.
+ID_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+RESERVED_IDS = frozenset({"world"})
+
+
+def check_id(identifier: object, path: str) -> None:
+    """Raise :class:`GraphError` at ``path`` unless ``identifier`` is a safe id (:data:`ID_PATTERN`)."""
+    if not isinstance(identifier, str) or not ID_PATTERN.fullmatch(identifier) or identifier in RESERVED_IDS:
+        raise GraphError(
+            path,
+            f"id {identifier!r} must be 1-64 letters, digits, '_', '-' or '.' (not first), and not 'world'",
+        )
+
+
 def _check_ids(g: AssemblyGraph) -> None:
     seen: dict[str, str] = {}
 
     def claim(identifier: str, path: str) -> None:
+        check_id(identifier, path)
         if identifier in seen:
             raise GraphError(path, f"duplicate id {identifier!r} (already used at {seen[identifier]})")
         seen[identifier] = path
@@ -46,6 +63,7 @@ def _check_ids(g: AssemblyGraph) -> None:
             claim(inst.id, f"connections[{i}].instances[{j}].id")
     connector_ids: dict[str, str] = {}
     for i, c in enumerate(g.connectors):
+        check_id(c.id, f"connectors[{i}].id")
         if c.id in connector_ids:
             raise GraphError(f"connectors[{i}].id", f"duplicate connector id {c.id!r}")
         connector_ids[c.id] = f"connectors[{i}]"
@@ -58,6 +76,7 @@ def _check_attachments(g: AssemblyGraph) -> None:
         ids: set[str] = set()
         for j, a in enumerate(p.attachments):
             path = f"parts[{i}].attachments[{j}]"
+            check_id(a.id, f"{path}.id")
             if a.id in ids:
                 raise GraphError(f"{path}.id", f"duplicate attachment id {a.id!r} on part {p.id!r}")
             ids.add(a.id)
