@@ -7,7 +7,6 @@ folder and compares every file hash with the committed manifests.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import shutil
 import tempfile
@@ -23,6 +22,7 @@ from .graph import AssemblyGraph, ConnectorSpec
 from .parts import Box, ConvexPiece, Cylinder
 from .registry import TASK_INFO
 from .resources import assets_dir, graphs_dir
+from .task import changed_files, file_hashes, sha256_file
 from .tasks.builder import BOTTOM_GAP, CLEARANCE, SCREW_HEAD, TaskDefinition
 
 #: Densities (kg/m^3) by material.
@@ -174,21 +174,9 @@ def write_task_folder(
 
 def write_manifest(folder: Path, graph_path: Path) -> dict[str, str]:
     hashes = file_hashes(folder)
-    hashes[f"graph:{graph_path.name}"] = _sha256(graph_path)
+    hashes[f"graph:{graph_path.name}"] = sha256_file(graph_path)
     _dump(folder / "manifest.json", {"generator": GENERATOR, "sha256": hashes})
     return hashes
-
-
-def file_hashes(folder: Path) -> dict[str, str]:
-    return {
-        str(p.relative_to(folder)): _sha256(p)
-        for p in sorted(folder.rglob("*"))
-        if p.is_file() and p.name != "manifest.json"
-    }
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 # ---- the shipped tasks --------------------------------------------------------------------------------
@@ -312,7 +300,8 @@ def build_all(
 
 
 def check(names: Iterable[str] | None = None) -> dict[str, list[str]]:
-    """Rebuild into a temporary folder; per task, the files whose hash differs from the committed manifest."""
+    """Rebuild into a temporary folder; per task, the files whose hash differs from the committed manifest,
+    and the committed files on disk that differ from it (``on disk: PATH``)."""
     diffs: dict[str, list[str]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         written = build_all(names, Path(tmp) / "assets", Path(tmp) / "graphs", progress=False)
@@ -321,4 +310,6 @@ def check(names: Iterable[str] | None = None) -> dict[str, list[str]]:
             old = json.loads(committed.read_text())["sha256"] if committed.exists() else {}
             new = json.loads((Path(tmp) / "assets" / name / "manifest.json").read_text())["sha256"]
             diffs[name] = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+            on_disk = changed_files(assets_dir() / name, graphs_dir() / f"{name}.json")
+            diffs[name] += [f"on disk: {k}" for k in on_disk]
     return diffs

@@ -7,6 +7,7 @@ A task folder (``assets/<task>/``, Menagerie style) holds ``task.json``, ``meshe
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from dataclasses import dataclass
@@ -101,11 +102,50 @@ class Task:
     parameters: dict[str, Any]
 
 
-def load_task(name: str | os.PathLike[str]) -> Task:
+#: Set to 1 to load task folders whose files no longer match their manifest (while editing assets).
+UNVERIFIED_ENV = "CONNECTOR_ENVS_UNVERIFIED_ASSETS"
+
+
+class TaskIntegrityError(ValueError):
+    """A task folder's files differ from the sha256 hashes its ``manifest.json`` records."""
+
+
+def sha256_file(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def file_hashes(folder: Path) -> dict[str, str]:
+    """sha256 of every file under ``folder`` but the manifest, by path relative to it."""
+    return {
+        str(p.relative_to(folder)): sha256_file(p)
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and p.name != "manifest.json"
+    }
+
+
+def changed_files(folder: Path, graph_path: Path) -> list[str]:
+    """Files of a task folder (and its graph) whose hash differs from ``manifest.json``, or that are
+    missing from it or from the folder; empty when there is no manifest."""
+    manifest = folder / "manifest.json"
+    if not manifest.is_file():
+        return []
+    recorded = json.loads(manifest.read_text()).get("sha256", {})
+    actual = file_hashes(folder)
+    graph_key = f"graph:{graph_path.name}"
+    if graph_key in recorded:
+        actual[graph_key] = sha256_file(graph_path) if graph_path.is_file() else "missing"
+    return sorted(k for k in set(recorded) | set(actual) if recorded.get(k) != actual.get(k))
+
+
+def load_task(name: str | os.PathLike[str], verify: bool = True) -> Task:
     """Load a shipped task by name (see :data:`TASKS`) or a bring-your-own task from its folder.
+
+    ``verify`` checks every file against the folder's ``manifest.json`` (when it has one); set it False,
+    or the environment variable ``CONNECTOR_ENVS_UNVERIFIED_ASSETS=1``, while editing assets.
 
     Raises:
         UnknownTaskError: for a name that is neither a shipped task nor a task folder.
+        TaskIntegrityError: a file differs from the manifest (the message names it).
     """
     folder = Path(name)
     if isinstance(name, str) and name in TASKS:
@@ -117,6 +157,13 @@ def load_task(name: str | os.PathLike[str]) -> Task:
         raise UnknownTaskError(
             f"unknown task {str(name)!r}; valid tasks: {', '.join(TASKS)} (or a folder with task.json)"
         )
+    if verify and os.environ.get(UNVERIFIED_ENV) != "1":
+        changed = changed_files(folder, graph_path)
+        if changed:
+            raise TaskIntegrityError(
+                f"{folder}: files differ from manifest.json: {', '.join(changed)} (rebuild the task, or set "
+                f"{UNVERIFIED_ENV}=1 / load_task(..., verify=False) while editing it)"
+            )
     return _load_folder(folder, load_graph(graph_path))
 
 

@@ -191,11 +191,13 @@ def test_clearances_are_below_perturbation_and_success_threshold(task):
 def plane_folder(tmp_path):
     import shutil
 
+    from connector_envs.build_assets import write_manifest
     from connector_envs.resources import graphs_dir
 
     folder = tmp_path / "tasks" / "plane"
     shutil.copytree(assets_dir() / "plane", folder)
     shutil.copy(graphs_dir() / "plane.json", folder / "graph.json")
+    write_manifest(folder, folder / "graph.json")  # a bring-your-own folder's own manifest
     return folder
 
 
@@ -217,7 +219,7 @@ def test_a_task_folder_cannot_name_files_outside_itself(plane_folder, key, value
     assert load_task(plane_folder).name == "plane"  # positive control: the copy loads as it is
     part = _edit_first_part(plane_folder, key, value)
     with pytest.raises(TaskFolderError, match=f"parts.{part}.{key}"):
-        load_task(plane_folder)
+        load_task(plane_folder, verify=False)  # (edited, it no longer matches its manifest either)
 
 
 def test_a_symlink_out_of_the_task_folder_is_refused(plane_folder, tmp_path):
@@ -229,7 +231,7 @@ def test_a_symlink_out_of_the_task_folder_is_refused(plane_folder, tmp_path):
     link.unlink()
     link.symlink_to(outside)
     with pytest.raises(TaskFolderError, match="outside the task folder"):
-        load_task(plane_folder)
+        load_task(plane_folder, verify=False)
 
 
 def test_build_custom_task_refuses_ids_that_would_write_outside_out(tmp_path):
@@ -243,3 +245,35 @@ def test_build_custom_task_refuses_ids_that_would_write_outside_out(tmp_path):
     with pytest.raises(GraphError, match="letters, digits"):
         build_custom_task(graph, {}, out)
     assert not out.exists() and not (tmp_path / "escaped.obj").exists()
+
+
+# ---- tampering is detected ---------------------------------------------------------------------------
+
+
+def test_an_edited_asset_is_refused_naming_the_file_unless_verification_is_off(plane_folder, monkeypatch):
+    from connector_envs.task import UNVERIFIED_ENV, TaskIntegrityError, load_task
+
+    assert load_task(plane_folder).name == "plane"  # positive control: untouched, it loads
+    piece = plane_folder / "collision" / "fin.json"
+    piece.write_text(piece.read_text().replace("0.", "0.1", 1))
+    with pytest.raises(TaskIntegrityError, match=r"collision/fin\.json"):
+        load_task(plane_folder)
+    assert load_task(plane_folder, verify=False).name == "plane"
+    monkeypatch.setenv(UNVERIFIED_ENV, "1")
+    assert load_task(plane_folder).name == "plane"
+
+
+def test_build_assets_check_compares_the_files_on_disk(tmp_path, monkeypatch):
+    """`build-assets --check` used to compare only a fresh rebuild with the manifest: an edited file on disk
+    was "reproduced". Now the committed files are checked against their manifest too."""
+    import shutil
+
+    import connector_envs.build_assets as build_assets
+
+    assets = tmp_path / "assets"
+    shutil.copytree(assets_dir(), assets)
+    monkeypatch.setattr(build_assets, "assets_dir", lambda: assets)
+    assert build_assets.check(["plane"]) == {"plane": []}  # positive control
+    piece = assets / "plane" / "collision" / "fin.json"
+    piece.write_text(piece.read_text() + " ")
+    assert build_assets.check(["plane"]) == {"plane": ["on disk: collision/fin.json"]}
