@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 from .mechanics import SUCCESS_ROTATION, SUCCESS_TRANSLATION
@@ -66,8 +67,10 @@ class EnvConfig:
             )
         for name in ("insertion_budget", "screw_budget"):
             value = getattr(self, name)
-            if not (isinstance(value, int) and value > 0):
+            # numpy integers count, booleans do not
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value <= 0:
                 raise ValueError(f"{name} must be a positive int, got {value!r}")
+            object.__setattr__(self, name, int(value))
         if self.fixture not in FIXTURES:
             raise ValueError(f"fixture must be one of {list(FIXTURES)}, got {self.fixture!r}")
         if self.render_mode is not None and self.render_mode not in RENDER_MODES:

@@ -9,6 +9,8 @@ from :mod:`connector_envs.contract`.
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
@@ -174,11 +176,13 @@ class AssemblyEnv(gym.Env):
         height: int = 360,
         fixture: str = "static",
     ):
-        if isinstance(task, str) and task not in TASKS:
-            raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)} (or a Task)")
+        if isinstance(task, str) and task not in TASKS and not Path(task).is_dir():
+            raise ValueError(
+                f"unknown task {task!r}; valid tasks: {', '.join(TASKS)} (or a Task or a task folder)"
+            )
         if isinstance(operation, np.integer):
             operation = int(operation)
-        self.task = load_task(task) if isinstance(task, str) else task
+        self.task = load_task(task) if isinstance(task, str | os.PathLike) else task
         self._ops = self.task.graph.operations()
         self.config = EnvConfig(
             operation,
@@ -245,10 +249,12 @@ class AssemblyEnv(gym.Env):
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
         self._k = 0 if self.operation is None else self.operation
+        self._reset_once = False
 
     # ---- episode -------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self._reset_once = True
         mujoco.mj_resetData(self.model, self.data)
         self.data.eq_active[self.index.all_welds] = 0
         self._mechanics.reset()
@@ -356,6 +362,8 @@ class AssemblyEnv(gym.Env):
             raise ValueError(f"action must have shape ({ACTION_SIZE},), got {action.shape}")
         if not np.all(np.isfinite(action)):
             raise ValueError(f"action must be finite, got {action}")
+        if not self._reset_once:
+            raise RuntimeError("call reset() before step()")
         if self._unstable:
             raise RuntimeError("the simulation went unstable; call reset()")
         plan, cfg, mech = self._plan(self._k), self.config, self._mechanics

@@ -486,3 +486,35 @@ def test_a_static_fixed_component_sits_where_the_welded_one_does(task, operation
 def test_an_unknown_fixture_is_refused_with_the_valid_ones():
     with pytest.raises(ValueError, match="static"):
         AssemblyEnv("plane", operation=0, fixture="glue")
+
+
+def test_step_before_reset_says_so():
+    env = AssemblyEnv("plane", operation=0)
+    with pytest.raises(RuntimeError, match=r"reset\(\) before step\(\)"):
+        env.step(np.zeros(6))
+    env.reset(seed=0)
+    env.step(np.zeros(6))  # positive control
+
+
+def test_budgets_take_numpy_ints_and_refuse_booleans():
+    env = AssemblyEnv("plane", operation=0, insertion_budget=np.int64(50))
+    assert env.config.insertion_budget == 50 and type(env.config.insertion_budget) is int
+    with pytest.raises(ValueError, match="insertion_budget must be a positive int"):
+        AssemblyEnv("plane", operation=0, insertion_budget=True)
+
+
+def test_a_task_folder_path_is_a_task(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    from connector_envs.build_assets import write_manifest
+    from connector_envs.resources import assets_dir, graphs_dir
+
+    folder = tmp_path / "plane"
+    shutil.copytree(assets_dir() / "plane", folder)
+    shutil.copy(graphs_dir() / "plane.json", folder / "graph.json")
+    write_manifest(folder, folder / "graph.json")
+    for task in (Path(folder), str(folder)):
+        assert AssemblyEnv(task, operation=0).task.name == "plane"
+    with pytest.raises(ValueError, match="valid tasks"):
+        AssemblyEnv(str(tmp_path / "nowhere"))
