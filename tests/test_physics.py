@@ -11,6 +11,8 @@ from connector_envs.benchmark.validity import (
     grasp_drift,
     hold_under_loads,
     loads_for,
+    never_held_parts,
+    part_grasp_drift,
 )
 from connector_envs.env import AssemblyEnv
 from connector_envs.registry import TASKS
@@ -75,3 +77,17 @@ def test_the_oracle_solves_every_single_operation(task, operation):
         assert not info["sim_unstable"], info["sim_fault"]
         results.append(info["is_success"])
     assert np.mean(results) >= 0.95
+
+
+def test_the_grasp_of_a_part_no_operation_holds_holds_too():
+    assert never_held_parts("plane") == ["fuselage"]
+    _check(part_grasp_drift("plane", "fuselage", seconds=0.5))
+
+
+NEVER_HELD = [(t, p) for t in TASKS for p in never_held_parts(t)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("task", "part"), NEVER_HELD)
+def test_the_grasp_of_every_part_no_operation_holds_holds_for_2_s_per_load(task, part):
+    _check(part_grasp_drift(task, part, seconds=2.0))
