@@ -75,15 +75,20 @@ def _add_reuse_argument(parser: argparse.ArgumentParser) -> None:
 
 def _leaderboard_cmd(args: argparse.Namespace) -> int:
     from .benchmark import markdown, run_leaderboard
+    from .benchmark.leaderboard import settings_for
 
-    board = run_leaderboard(
+    chosen = settings_for(
         Path(args.out),
         tasks=args.tasks,
         strategies=args.strategies,
         trials=args.trials,
         perturbation=args.perturbation,
-        workers=args.workers,
         seed=args.seed,
+    )
+    board = run_leaderboard(
+        Path(args.out),
+        workers=args.workers,
+        **chosen,
         backend=args.backend,
         report_only=args.report_only,
         reuse=args.reuse,
@@ -215,15 +220,20 @@ def build_parser() -> argparse.ArgumentParser:
     lb = sub.add_parser(
         "leaderboard", help="the benchmark protocol: strategies x tasks x operations x trials"
     )
-    lb.add_argument("--tasks", nargs="+", default=list(TASKS), help=f"subset of {', '.join(TASKS)}")
+    # Settings default to what --out remembers (its settings.json), else to the paper's protocol.
+    lb.add_argument("--tasks", nargs="+", help=f"subset of {', '.join(TASKS)} (default: all)")
     lb.add_argument(
-        "--strategies", nargs="+", default=["random", "grid", "hybrid"], help="subset of random grid hybrid"
+        "--strategies",
+        nargs="+",
+        help="random, grid, hybrid, policy:PATH/model.zip or py:module:Class (default: the three scripted)",
     )
-    lb.add_argument("--trials", type=int, default=100, help="trials per operation and strategy (paper: 100)")
-    lb.add_argument("--perturbation", type=float, default=0.003, help="hidden offset bound, m (paper: 3 mm)")
+    lb.add_argument(
+        "--trials", type=int, help="trials per operation and strategy (default: 100, the paper's)"
+    )
+    lb.add_argument("--perturbation", type=float, help="hidden offset bound, m (default: 0.003, the paper's)")
     lb.add_argument("--workers", type=int, default=default_workers(), help="parallel workers")
     lb.add_argument("--backend", choices=("process", "thread", "ray"), default="process")
-    lb.add_argument("--seed", type=int, default=FIRST_LEADERBOARD_SEED, help="first seed")
+    lb.add_argument("--seed", type=int, help=f"first seed (default: {FIRST_LEADERBOARD_SEED})")
     lb.add_argument("--out", default="out/leaderboard", help="output folder (a rerun resumes it)")
     lb.add_argument(
         "--report-only", action="store_true", help="run nothing: aggregate the trials already in --out"

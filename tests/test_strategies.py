@@ -277,3 +277,21 @@ def test_aggregate_task_means_and_wilson_intervals():
         "| Plane | 0 | dowel | 0.70 |",
         "| Plane | 1 | dowel | 1.00 |",
     ]
+
+
+def test_a_leaderboard_folder_remembers_its_settings(tmp_path, capsys):
+    from connector_envs.cli import main as cli
+
+    out = tmp_path / "lb"
+    base = ["leaderboard", "--out", str(out), "--workers", "1", "--in-process"]
+    assert cli([*base, "--tasks", "plane", "--strategies", "grid", "--trials", "1", "--seed", "0"]) == 0
+    saved = json.loads((out / "settings.json").read_text())
+    assert saved["trials"] == 1 and saved["tasks"] == ["plane"] and saved["seed"] == 0
+    before = (out / "leaderboard.md").read_text()
+    assert cli([*base, "--report-only"]) == 0  # the folder's own settings: complete, the same tables
+    board = json.loads((out / "leaderboard.json").read_text())
+    assert board["settings"]["missing"] == 0 and board["settings"]["trials"] == 1
+    assert (out / "leaderboard.md").read_text() == before
+    # positive control: asking for more trials than the folder has says how many are missing
+    assert cli([*base, "--report-only", "--trials", "2"]) == 0
+    assert json.loads((out / "leaderboard.json").read_text())["settings"]["missing"] == 12

@@ -123,4 +123,33 @@ def run_leaderboard(
         "reused": len(copied),
     }
     write_outputs(board, out)
+    if not report_only:
+        remembered = {k: board["settings"][k] for k in REMEMBERED}
+        (out / SETTINGS_FILE).write_text(json.dumps(remembered, indent=1) + "\n")
     return board
+
+
+#: What a leaderboard folder remembers of the run that made it (``settings.json``).
+SETTINGS_FILE = "settings.json"
+REMEMBERED = ("tasks", "strategies", "trials", "perturbation", "seed")
+DEFAULTS: dict[str, Any] = {
+    "tasks": list(TASKS),
+    "strategies": ["random", "grid", "hybrid"],
+    "trials": 100,
+    "perturbation": 0.003,
+    "seed": FIRST_LEADERBOARD_SEED,
+}
+
+
+def settings_for(out: Path, **given: Any) -> dict[str, Any]:
+    """The settings of a run into ``out``: those given (not None), else what ``out/settings.json``
+    remembers of the run that made it, else the paper's protocol (:data:`DEFAULTS`). So
+    ``--report-only --out DIR`` reports a folder with the settings it was made with."""
+    saved: dict[str, Any] = {}
+    path = out / SETTINGS_FILE
+    if path.is_file():
+        try:
+            saved = {k: v for k, v in json.loads(path.read_text()).items() if k in REMEMBERED}
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path} is not valid JSON ({exc}); delete it or pass every setting") from exc
+    return {k: given[k] if given.get(k) is not None else saved.get(k, DEFAULTS[k]) for k in REMEMBERED}
