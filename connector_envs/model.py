@@ -142,10 +142,10 @@ def build_model(
     operation. On fixture welds the last chair operations (a screw into the assembled chair: 22 fixed
     bodies, 122 dofs, 318 weld rows) ran at a third of the speed of the first ones.
     """
-    everything = [
-        *task.graph.part_by_id,
-        *(i.id for e in task.graph.connections for i in e.instances if i.type != "mortise_tenon"),
+    connectors = [
+        inst for e in task.graph.connections for inst in e.instances if inst.type != "mortise_tenon"
     ]
+    everything = [*task.graph.part_by_id, *(i.id for i in connectors)]
     unknown = sorted(set(bodies or ()) - set(everything))
     if unknown:
         raise KeyError(f"unknown bodies {unknown}; valid: {', '.join(everything)}")
@@ -194,9 +194,6 @@ def build_model(
             pose.__class__(pose.R, PARKING + np.array([i, 0.0, 0.0])),
             free=pid not in fixed,
         )
-    connectors = [
-        inst for e in task.graph.connections for inst in e.instances if inst.type != "mortise_tenon"
-    ]
     for j, inst in enumerate(connectors):
         if inst.id not in keep:
             continue

@@ -70,7 +70,7 @@ def operation_welds(task: Task, index: SceneIndex, op: Operation) -> list[int]:
             frozenset((inst.attachment_1.part, inst.attachment_2.part)),
         }
     # a pair of static bodies has no weld: nothing moves them
-    return [index.pair_weld[p] for p in sorted(pairs, key=sorted) if p in index.pair_weld]
+    return [index.pair_weld[p] for p in sorted(pairs, key=sorted) if not p <= index.static]
 
 
 def plan_operation(

@@ -8,6 +8,7 @@ own randomness; tuning used seeds below :data:`FIRST_LEADERBOARD_SEED`, which th
 
 from __future__ import annotations
 
+import inspect
 import json
 from collections.abc import Sequence
 from dataclasses import asdict
@@ -132,13 +133,8 @@ def run_leaderboard(
 #: What a leaderboard folder remembers of the run that made it (``settings.json``).
 SETTINGS_FILE = "settings.json"
 REMEMBERED = ("tasks", "strategies", "trials", "perturbation", "seed")
-DEFAULTS: dict[str, Any] = {
-    "tasks": list(TASKS),
-    "strategies": ["random", "grid", "hybrid"],
-    "trials": 100,
-    "perturbation": 0.003,
-    "seed": FIRST_LEADERBOARD_SEED,
-}
+#: run_leaderboard's own defaults (the paper's protocol), for the settings nobody gave.
+DEFAULTS: dict[str, Any] = {k: inspect.signature(run_leaderboard).parameters[k].default for k in REMEMBERED}
 
 
 def settings_for(out: Path, **given: Any) -> dict[str, Any]:

@@ -11,8 +11,8 @@ from pathlib import Path
 from typing import Any
 
 from ..env import AssemblyEnv
-from ..strategies import STRATEGIES, HideGroundTruth, run_episode
-from ..strategies.isolated import IsolatedStrategy, is_strategy_name, make_strategy
+from ..strategies import HideGroundTruth, run_episode
+from ..strategies.isolated import VALID_NAMES, IsolatedStrategy, is_strategy_name, make_strategy
 from ..task import load_task
 from .records import TrialKey, TrialRecord, model_fingerprint
 from .seeds import env_seed, trial_seed
@@ -29,11 +29,9 @@ def check_strategy_names(names: Sequence[str]) -> None:
             message lists the valid ones).
         FileNotFoundError: A ``policy:PATH`` names no file.
     """
-    bad = [n for n in names if not is_strategy_name(n) or (n.startswith("py:") and n.count(":") != 2)]
+    bad = [n for n in names if not is_strategy_name(n)]
     if bad:
-        raise KeyError(
-            f"unknown strategies {bad}; valid: {', '.join(STRATEGIES)}, policy:PATH/model.zip or py:module:Class"
-        )
+        raise KeyError(f"unknown strategies {bad}; valid: {VALID_NAMES}")
     absent = [n for n in names if n.startswith("policy:") and not Path(n.removeprefix("policy:")).is_file()]
     if absent:
         raise FileNotFoundError(f"no saved model at {[n.removeprefix('policy:') for n in absent]}")

@@ -15,6 +15,7 @@ import numpy as np
 from ..env import AssemblyEnv
 from ..mechanics import body_pose, release, set_weld
 from ..strategies import Oracle, run_episode
+from ..task import load_task
 
 #: (force N, torque N m) per task; the default for other tasks is the furniture's.
 TASK_LOADS = {"plane": (5.0, 0.05), "lego_figure": (2.0, 0.005)}
@@ -115,24 +116,23 @@ def grasp_drift(task: str, operation: int, seed: int = 0, seconds: float = 2.0) 
 
 def never_held_parts(task: str) -> list[str]:
     """Parts no operation of ``task`` holds (they are only ever fixed: the base of each assembly)."""
-    ops = AssemblyEnv(task, operation=0).task.graph.operations()
-    held = {b for op in ops for b in op.held}
-    return sorted({b for op in ops for b in op.fixed if b not in held and "/" not in b} - held)
+    graph = load_task(task).graph
+    held = {b for op in graph.operations() for b in op.held}
+    return sorted(set(graph.part_by_id) - held)
 
 
 def part_grasp_drift(task: str, part: str, seed: int = 0, seconds: float = 2.0) -> Drift:
     """The grasp of a part no operation holds (:func:`never_held_parts`): in the first operation that
     fixes it, taken off its fixture into the gripper where it stands, its contacts off, loaded at its
     centre of mass; its drift relative to the flange."""
-    ops = AssemblyEnv(task, operation=0).task.graph.operations()
-    k = next(op.index for op in ops if part in op.fixed)
+    k = next(op.index for op in load_task(task).graph.operations() if part in op.fixed)
     env = AssemblyEnv(task, operation=k, fixture="weld")
     env.reset(seed=seed)
     op = env.current_operation
     idx, m, d = env.index, env.model, env.data
+    # the gripper lets go of the held part; the part leaves its fixture alone (its component stays behind)
     release(d, [idx.grasp[env.ground_truth().held_body], *(idx.fixture[b] for b in op.fixed)])
-    for eq in idx.pair_weld.values():  # alone: the rest of its component stays behind
-        d.eq_active[eq] = 0
+    release(d, list(idx.pair_weld.values()))
     mujoco.mj_kinematics(m, d)
     set_weld(m, d, idx.grasp[part])  # the gripper holds it where it stands
     for b in (*op.fixed, *op.held):

@@ -34,8 +34,15 @@ class StrategyError(RuntimeError):
     """The strategy's process failed, hung or answered something that is not an action."""
 
 
+#: The strategy names a leaderboard takes, as error messages list them.
+VALID_NAMES = f"{', '.join(STRATEGIES)}, policy:PATH/model.zip or py:module:Class"
+
+
 def is_strategy_name(name: str) -> bool:
-    return name in STRATEGIES or name.startswith(("policy:", "py:"))
+    """A scripted strategy's name, ``policy:PATH`` or ``py:module:Class``."""
+    return (
+        name in STRATEGIES or name.startswith("policy:") or (name.startswith("py:") and name.count(":") == 2)
+    )
 
 
 def make_strategy(name: str, seed: int) -> Any:
@@ -52,12 +59,10 @@ def make_strategy(name: str, seed: int) -> Any:
         from .learned import TrainedPolicy
 
         return TrainedPolicy(name.removeprefix("policy:"), seed=seed)
-    if name.startswith("py:") and name.count(":") == 2:
-        module, cls = name.removeprefix("py:").split(":")
-        return getattr(importlib.import_module(module), cls)(seed=seed)
-    raise KeyError(
-        f"unknown strategy {name!r}; valid: {', '.join(STRATEGIES)}, policy:PATH/model.zip or py:module:Class"
-    )
+    if not is_strategy_name(name):
+        raise KeyError(f"unknown strategy {name!r}; valid: {VALID_NAMES}")
+    module, cls = name.removeprefix("py:").split(":")
+    return getattr(importlib.import_module(module), cls)(seed=seed)
 
 
 def _serve(conn: Any) -> None:  # pragma: no cover - runs in the child process
@@ -145,7 +150,7 @@ class IsolatedStrategy:
 
     def __init__(self, name: str, seed: int = 0):
         if not is_strategy_name(name):
-            make_strategy(name, seed)  # raises the KeyError that lists the valid names
+            raise KeyError(f"unknown strategy {name!r}; valid: {VALID_NAMES}")
         self.name = name
         self.server = _server()
         self.server.request("new", name, seed)
