@@ -225,7 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument(
         "--strategies",
         nargs="+",
-        help="random, grid, hybrid, policy:PATH/model.zip or py:module:Class (default: the three scripted)",
+        help="random, grid, hybrid, spiral, policy:PATH/model.zip or py:module:Class (default: the four scripted)",
     )
     lb.add_argument(
         "--trials", type=int, help="trials per operation and strategy (default: 100, the paper's)"

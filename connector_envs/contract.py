@@ -106,14 +106,19 @@ ACTION_NAMES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
 ACTION_SIZE = len(ACTION_NAMES)
 ACTION_SCALE = np.array([MAX_TRANSLATION] * 3 + [MAX_TILT, MAX_TILT, MAX_YAW])
 
-#: What a strategy may know besides the observation: which operation it is doing, the screw's pitch from
-#: the connector catalogue and the operation's step budget. Everything else in ``info`` is ground truth.
+#: What a strategy may know besides the observation: which operation it is doing, the operation's step
+#: budget, what the manual's catalogue says of the held attachment (the screw's pitch, the diameter or
+#: width and the insertion depth, m) and how well the believed pose is known (the bound of the hidden
+#: perturbation per axis, m; not the perturbation itself). Everything else in ``info`` is ground truth.
 PUBLIC_INFO: tuple[str, ...] = (
     "operation",
     "operation_type",
     "operation_stage",
     "screw_pitch",
     "step_budget",
+    "attachment_diameter",
+    "insertion_depth",
+    "perturbation",
 )
 
 

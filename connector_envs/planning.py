@@ -33,6 +33,8 @@ class OperationPlan:
     screw_tip: float  # distance from the shank point to the tip (m)
     pitch: float  # thread pitch of a fastening's screw (m), else 0
     welds: list[int]  # connection welds created when the operation is fastened
+    diameter: float  # catalogue diameter (or width) of the held attachment (m), 0 if unknown
+    depth: float  # catalogue insertion depth of the held attachment (m), 0 if unknown
 
 
 def design_poses(task: Task) -> dict[str, Pose]:
@@ -52,6 +54,20 @@ def bounding_points(task: Task, body: str) -> np.ndarray:
         return np.concatenate([np.reshape(p, (-1, 3)) for p in pts if np.size(p)])
     spec = g.connector_by_id[g.instance_by_id[body].connector or ""]
     return np.array([[0, 0, -spec.length], [0, 0, spec.length]], dtype=float)
+
+
+def held_attachment_size(task: Task, op: Operation) -> tuple[float, float]:
+    """Catalogue ``(diameter, depth)`` of the operation's held attachment (m; 0 where the graph gives none):
+    a part's feature from its attachment, a held connector (a dowel, a screw) from its catalogue entry and
+    the depth of the hole it goes into. What a manual states, not where anything is."""
+    g = task.graph
+    fixed, held = op.pairs[0]
+    if held.part in g.part_by_id:
+        a = g.part_by_id[held.part].attachment_by_id[held.point]
+        return a.diameter or 0.0, a.depth or 0.0
+    spec = g.connector_by_id[g.instance_by_id[held.part].connector or ""]
+    hole = g.part_by_id[fixed.part].attachment_by_id[fixed.point] if fixed.part in g.part_by_id else None
+    return spec.diameter, (hole.depth or 0.0) if hole is not None else 0.0
 
 
 def operation_welds(task: Task, index: SceneIndex, op: Operation) -> list[int]:
@@ -123,4 +139,5 @@ def plan_operation(
         tip,
         pitch,
         operation_welds(task, index, op),
+        *held_attachment_size(task, op),
     )

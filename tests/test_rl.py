@@ -282,8 +282,8 @@ def test_a_learning_rate_schedule_decays_linearly_and_bad_ones_are_clear(tmp_pat
 
 
 def test_residual_configuration_errors_are_clear(tmp_path):
-    with pytest.raises(ValueError, match="valid: random, grid, hybrid"):
-        PolicyInputs(residual="spiral")
+    with pytest.raises(ValueError, match="valid: random, grid, hybrid, spiral"):
+        PolicyInputs(residual="magic")
     with pytest.raises(ValueError, match="residual_scale"):
         PolicyInputs(residual="grid", residual_scale=0.0)
     with pytest.raises(ValueError, match="controlled_axes"):

@@ -26,7 +26,7 @@ from .store import copy_records, exclusive, repair
 def run_leaderboard(
     out: Path,
     tasks: Sequence[str] = TASKS,
-    strategies: Sequence[str] = ("random", "grid", "hybrid"),
+    strategies: Sequence[str] = ("random", "grid", "hybrid", "spiral"),
     trials: int = 100,
     perturbation: float = 0.003,
     workers: int = 1,

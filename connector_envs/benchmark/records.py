@@ -35,7 +35,8 @@ class TrialRecord:
     wall_time: float
     perturbation: float
     sim_fault: str = ""
-    model_sha: str = ""  # for a ``policy:PATH`` strategy: the saved model's fingerprint (model_fingerprint)
+    model_sha: str = ""  # the strategy's version: a saved model's fingerprint, or the scripted strategies'
+    # version (model_fingerprint)
 
     @property
     def key(self) -> TrialKey:
@@ -104,9 +105,15 @@ def parse_records(lines: list[str]) -> list[TrialRecord]:
 
 
 def model_fingerprint(strategy: str) -> str:
-    """The first 16 hex digits of the sha256 of a ``policy:PATH`` strategy's saved model; ``""`` for a
-    scripted strategy (or a missing file). A retrained model at the same path gets a new fingerprint, so
-    its old records are not taken for its own."""
+    """Which version of a strategy made a record: for ``policy:PATH`` the first 16 hex digits of the sha256
+    of its saved model (``""`` for a missing file), for a scripted strategy ``scripted-N`` with N the
+    scripted strategies' :data:`~connector_envs.strategies.search.VERSION`, ``""`` for your own
+    ``py:`` class. A retrained model at the same path, or a changed scripted strategy, gets a new one, so
+    the old records are not taken for its own (they are rerun, and kept in the file)."""
+    from ..strategies.search import STRATEGIES, VERSION
+
+    if strategy in STRATEGIES:
+        return f"scripted-{VERSION}"
     if not strategy.startswith("policy:"):
         return ""
     path = Path(strategy.removeprefix("policy:"))

@@ -3,7 +3,7 @@ reference strategies that check validity, learned policies, and the wrapper that
 
 from .base import PUBLIC_INFO, HideGroundTruth, Strategy, public, run_episode, screw_turn
 from .reference import REFERENCE_STRATEGIES, BelievedTarget, Oracle
-from .search import STRATEGIES, ForcePositionHybrid, GridSearch, RandomSearch, grid_waypoints
+from .search import STRATEGIES, ForcePositionHybrid, GridSearch, RandomSearch, SpiralSearch, grid_waypoints
 
 __all__ = [
     "PUBLIC_INFO",
@@ -15,6 +15,7 @@ __all__ = [
     "HideGroundTruth",
     "Oracle",
     "RandomSearch",
+    "SpiralSearch",
     "Strategy",
     "grid_waypoints",
     "public",

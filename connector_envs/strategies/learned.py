@@ -126,6 +126,7 @@ class InputAdapter:
             if self.inputs.residual_until_inserted and self.base_is_seating:
                 return self.base_action.copy()
             a = np.clip(self.base_action + self.inputs.residual_scale * a, -1.0, 1.0)
+            self.base.executed(a)  # the base follows the servo target the env really gets
         return a
 
     @property
