@@ -14,6 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from connector_envs.graph import AssemblyGraph, AttachmentRef, GraphError, load_graph
+from connector_envs.resources import graphs_dir
 
 from .conftest import DATA
 
@@ -344,16 +345,35 @@ def _paths(obj: Any, prefix: tuple = ()) -> list[tuple]:
 ALL_PATHS = _paths(BENCH)
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(
-    edits=st.lists(
-        st.tuples(st.sampled_from(ALL_PATHS), JUNK, st.sampled_from(["set", "delete"])),
-        min_size=1,
-        max_size=3,
+def edits_of(paths: list) -> st.SearchStrategy:
+    """One to three edits (set to junk, or delete) at the given paths."""
+    return st.lists(
+        st.tuples(st.sampled_from(paths), JUNK, st.sampled_from(["set", "delete"])), min_size=1, max_size=3
     )
-)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(edits=edits_of(ALL_PATHS))
 def test_mutations_raise_only_graph_errors(edits):
-    d = copy.deepcopy(BENCH)
+    _mutated_loads_or_raises_a_graph_error(BENCH, edits)
+
+
+SHIPPED = {
+    task: json.loads((graphs_dir() / f"{task}.json").read_text())
+    for task in ("chair", "shoe_shelf", "plane", "lego_figure")
+}
+SHIPPED_PATHS = [(task, path) for task, graph in SHIPPED.items() for path in _paths(graph)]
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(edits=edits_of(SHIPPED_PATHS))
+def test_mutations_of_the_shipped_graphs_raise_only_graph_errors(edits):
+    task = edits[0][0][0]  # all edits go to the first edit's graph
+    _mutated_loads_or_raises_a_graph_error(SHIPPED[task], [(p, v, a) for (t, p), v, a in edits if t == task])
+
+
+def _mutated_loads_or_raises_a_graph_error(graph: dict, edits: list) -> None:
+    d = copy.deepcopy(graph)
     for path, value, action in edits:
         obj: Any = d
         try:

@@ -243,10 +243,16 @@ class AssemblyGraph:
 
     def leaves(self, node: str) -> tuple[str, ...]:
         """The parts under ``node`` (itself if it is a part), in composition order."""
-        kids = self.children.get(node, ())
-        if not kids:
-            return (node,)
-        return tuple(p for k in kids for p in self.leaves(k))
+        out: list[str] = []
+        stack = [node]
+        while stack:  # iterative: a composition may be deeper than Python's recursion limit
+            n = stack.pop()
+            kids = self.children.get(n, ())
+            if kids:
+                stack.extend(reversed(kids))
+            else:
+                out.append(n)
+        return tuple(out)
 
     def attachment(self, ref: AttachmentRef) -> tuple[Vec3, Vec3]:
         """``(position, normal)`` of an attachment, in its part's (or connector's) frame."""
@@ -323,13 +329,12 @@ class AssemblyGraph:
 
     @classmethod
     def from_json(cls, text: str) -> AssemblyGraph:
-        """Parse and validate JSON text."""
-        from .parse import load_graph
+        """Parse and validate JSON text (the text itself, never a file path: see :func:`load_graph`)."""
+        from .parse import load_graph, parse_json
 
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise GraphError("$", f"not valid JSON: {exc}") from exc
+        data = parse_json(text)
+        if not isinstance(data, dict):
+            raise GraphError("$", f"a graph is a JSON object, got {type(data).__name__}")
         return load_graph(data)
 
     def save(self, path: str | os.PathLike[str]) -> None:

@@ -37,14 +37,35 @@ def load_graph(source: str | os.PathLike[str] | Mapping[str, Any]) -> AssemblyGr
     """
     if isinstance(source, Mapping):
         data: Any = source
-    else:
-        text = Path(source).read_text()
+    elif isinstance(source, str | os.PathLike):
+        path = Path(source)
+        if path.is_file() and path.stat().st_size > MAX_GRAPH_BYTES:
+            raise GraphError(
+                "$", f"{source} is {path.stat().st_size} bytes: at most {MAX_GRAPH_BYTES} are read"
+            )
         try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise GraphError("$", f"{source} is not valid JSON: {exc}") from exc
+            text = path.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise GraphError("$", f"{source} is not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
+        data = parse_json(text, str(source))
+    else:
+        raise TypeError(f"load_graph takes a path or parsed JSON data, got {type(source).__name__}")
     graph = _parse_graph(data)
     return graph.validate()
+
+
+#: The largest graph file read (bytes).
+MAX_GRAPH_BYTES = 64 * 2**20
+
+
+def parse_json(text: str, what: str = "the text") -> Any:
+    """JSON text as data; :class:`GraphError` for text that is not JSON or nests too deeply to parse."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise GraphError("$", f"{what} is not valid JSON: {exc}") from exc
+    except RecursionError as exc:
+        raise GraphError("$", f"{what} nests too deeply to be a graph") from exc
 
 
 _TOP_KEYS = (

@@ -20,20 +20,32 @@ class _Group:
 
 def plan_operations(g: AssemblyGraph) -> tuple[tuple[Operation, ...], tuple[Join, ...]]:
     """The graph's operations and the joins they come from (the rules are in
-    :meth:`AssemblyGraph.operations`)."""
+    :meth:`AssemblyGraph.operations`). Iterative (any depth) and near-linear: the edges are grouped by
+    the sub-assembly they join once, and each group of children keeps the not yet joined edges to every
+    other group, so a join finds its edges without scanning."""
     ops: list[Operation] = []
     joins: list[Join] = []
-
-    def build(node: str) -> _Group:
+    edges_under: dict[str, list[ConnectionEdge]] = {}
+    for e in g.connections:  # an edge joins two siblings: it belongs to their parent, in file order
+        edges_under.setdefault(g.parent.get(e.nodes[0], ""), []).append(e)
+    built: dict[str, _Group] = {}
+    for node in _post_order(g):
         kids = g.children.get(node, ())
         if not kids:
-            return _Group(members={node}, bodies=[node])
-        child_groups = {k: build(k) for k in kids}
-        groups: dict[str, _Group] = {}
+            built[node] = _Group(members={node}, bodies=[node])
+            continue
+        groups = {
+            k: _Group(members={k}, bodies=list(built[k].bodies), frontier=set(built[k].frontier))
+            for k in kids
+        }
         for k in kids:
-            cg = child_groups[k]
-            groups[k] = _Group(members={k}, bodies=list(cg.bodies), frontier=set(cg.frontier))
-        edges = [e for e in g.connections if e.nodes[0] in groups and e.nodes[1] in groups]
+            del built[k]
+        edges = edges_under.get(node, [])
+        between: dict[int, dict[int, list[int]]] = {id(x): {} for x in groups.values()}
+        for ei, edge in enumerate(edges):
+            a, b = id(groups[edge.nodes[0]]), id(groups[edge.nodes[1]])
+            between[a].setdefault(b, []).append(ei)
+            between[b].setdefault(a, []).append(ei)
         done: set[int] = set()
         for ei, edge in enumerate(edges):
             if ei in done:
@@ -42,12 +54,14 @@ def plan_operations(g: AssemblyGraph) -> tuple[tuple[Operation, ...], tuple[Join
             if g1 is g2:  # unreachable by construction: a join gathers every edge between its groups
                 continue
             fixed, held = (g2, g1) if len(g2.bodies) > len(g1.bodies) else (g1, g2)
-            batch = [
-                (ej, e) for ej, e in enumerate(edges) if ej not in done and _between(groups, e, fixed, held)
-            ]
-            done.update(ej for ej, _ in batch)
+            batch = sorted(between[id(fixed)].pop(id(held)))
+            del between[id(held)][id(fixed)]
+            for other, lst in between.pop(id(held)).items():  # the held group's other edges are now fixed's
+                between[id(fixed)].setdefault(other, []).extend(lst)
+                between[other].setdefault(id(fixed), []).extend(between[other].pop(id(held)))
+            done.update(batch)
             first = len(ops)
-            join_edges = [e for _, e in batch]
+            join_edges = [edges[ej] for ej in batch]
             start = (tuple(fixed.bodies), tuple(held.bodies))
             _join(g, node, fixed, held, join_edges, ops)
             instances = tuple(i.id for e in join_edges for i in e.instances)
@@ -55,10 +69,22 @@ def plan_operations(g: AssemblyGraph) -> tuple[tuple[Operation, ...], tuple[Join
             for m in held.members:
                 groups[m] = fixed
             fixed.members |= held.members
-        return groups[kids[0]]
-
-    build(g.root)
+        built[node] = groups[kids[0]]
     return tuple(ops), tuple(joins)
+
+
+def _post_order(g: AssemblyGraph) -> list[str]:
+    """Every node below and including the root, children (in composition order) before their parent."""
+    order: list[str] = []
+    stack: list[tuple[str, bool]] = [(g.root, False)]
+    while stack:
+        node, expanded = stack.pop()
+        if expanded:
+            order.append(node)
+            continue
+        stack.append((node, True))
+        stack.extend((k, False) for k in reversed(g.children.get(node, ())))
+    return order
 
 
 def _between(groups: dict[str, _Group], edge: ConnectionEdge, fixed: _Group, held: _Group) -> bool:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Iterable
 from typing import Any
 
 from .model import (
@@ -19,15 +20,56 @@ from .model import (
     Part,
 )
 
+#: Size limits (:class:`GraphError` beyond them): nodes (parts and sub-assemblies), children of one
+#: sub-assembly, depth of the composition tree, connection instances, attachments of one part. Every check
+#: and the planning are near-linear within them (a 10 000-part graph validates and plans in about a second;
+#: ``benchmarks/graph_scale.py``); an operation lists its fixed bodies, so one sub-assembly of very many
+#: children would make the plan quadratic in memory.
+MAX_NODES = 20_000
+MAX_CHILDREN = 1_000
+MAX_DEPTH = 1_000
+MAX_INSTANCES = 50_000
+MAX_ATTACHMENTS = 1_000
+#: Magnitude bounds (m): positions within MAX_COORDINATE of their part's origin, sizes (diameters, depths,
+#: lengths, pitches) at most MAX_SIZE: beyond them the simulation overflows long before it means anything.
+MAX_COORDINATE = 100.0
+MAX_SIZE = 10.0
+#: Names listed in an error message, at most.
+LISTED = 20
+
+
+def listing(names: Iterable[str]) -> str:
+    """``a, b, c`` for an error message, cut after :data:`LISTED` names (``... and N more``)."""
+    names = list(names)
+    head = ", ".join(names[:LISTED])
+    return head if len(names) <= LISTED else f"{head}, ... and {len(names) - LISTED} more"
+
 
 def validate_graph(g: AssemblyGraph) -> None:
     """Check every rule of the representation; raises :class:`GraphError` naming the JSON path."""
+    _check_sizes(g)
     _check_ids(g)
     _check_attachments(g)
     _check_connectors(g)
-    _check_tree(g)
+    spans = _check_tree(g)
     _check_equivalence(g)
-    _check_connections(g)
+    _check_connections(g, spans)
+
+
+def _check_sizes(g: AssemblyGraph) -> None:
+    n_nodes = len(g.parts) + len(g.assemblies)
+    n_instances = sum(len(e.instances) for e in g.connections)
+    for count, limit, what in (
+        (n_nodes, MAX_NODES, "parts and sub-assemblies"),
+        (n_instances, MAX_INSTANCES, "connection instances"),
+    ):
+        if count > limit:
+            raise GraphError("$", f"{count} {what}: at most {limit} are supported")
+    for i, p in enumerate(g.parts):
+        if len(p.attachments) > MAX_ATTACHMENTS:
+            raise GraphError(
+                f"parts[{i}].attachments", f"{len(p.attachments)} attachments: at most {MAX_ATTACHMENTS}"
+            )
 
 
 #: Ids become MuJoCo names, site names (``part/attachment``) and file names: letters, digits, ``_``, ``-``
@@ -85,6 +127,16 @@ def _check_attachments(g: AssemblyGraph) -> None:
             values = (*a.position, *a.normal)
             if not all(math.isfinite(v) for v in values):
                 raise GraphError(path, "position and normal must be finite (no NaN or inf)")
+            if max(abs(v) for v in a.position) > MAX_COORDINATE:
+                raise GraphError(
+                    f"{path}.position", f"must lie within {MAX_COORDINATE:g} m of the part's origin"
+                )
+            for key in ("diameter", "depth"):
+                v = getattr(a, key)
+                if v is not None and not (math.isfinite(v) and 0 < v <= MAX_SIZE):
+                    raise GraphError(
+                        f"{path}.{key}", f"must be a positive number of at most {MAX_SIZE:g} m, got {v!r}"
+                    )
             norm = math.sqrt(sum(v * v for v in a.normal))
             if abs(norm - 1.0) > UNIT_TOLERANCE:
                 raise GraphError(f"{path}.normal", f"must be a unit vector, has length {norm:.6g}")
@@ -97,15 +149,30 @@ def _check_connectors(g: AssemblyGraph) -> None:
             raise GraphError(f"{path}.type", f"{c.type!r} is not one of: {', '.join(CONNECTOR_TYPES)}")
         for key in ("diameter", "length"):
             v = getattr(c, key)
-            if not (math.isfinite(v) and v > 0):
-                raise GraphError(f"{path}.{key}", f"must be a positive finite number, got {v!r}")
-        if c.type == "screw" and (c.pitch is None or not (math.isfinite(c.pitch) and c.pitch > 0)):
+            if not (math.isfinite(v) and 0 < v <= MAX_SIZE):
+                raise GraphError(
+                    f"{path}.{key}", f"must be a positive number of at most {MAX_SIZE:g} m, got {v!r}"
+                )
+        if c.type == "screw" and (
+            c.pitch is None or not (math.isfinite(c.pitch) and 0 < c.pitch <= MAX_SIZE)
+        ):
             raise GraphError(f"{path}.pitch", "a screw needs a positive pitch (m per turn)")
         if c.type == "dowel" and c.pitch is not None:
             raise GraphError(f"{path}.pitch", "only screws have a pitch")
 
 
-def _check_tree(g: AssemblyGraph) -> None:
+class Spans:
+    """Where every node sits in a depth-first walk of the composition tree: ``b`` is under ``a`` exactly
+    when ``enter[a] <= enter[b] < leave[a]`` (an ancestry test in constant time)."""
+
+    def __init__(self, enter: dict[str, int], leave: dict[str, int]):
+        self.enter, self.leave = enter, leave
+
+    def under(self, node: str, ancestor: str) -> bool:
+        return self.enter[ancestor] <= self.enter[node] < self.leave[ancestor]
+
+
+def _check_tree(g: AssemblyGraph) -> Spans:
     nodes = set(g.node_ids)
     parts = set(g.part_by_id)
     parent_of: dict[str, str] = {}
@@ -114,7 +181,7 @@ def _check_tree(g: AssemblyGraph) -> None:
         for k, n in ((0, parent), (1, child)):
             if n not in nodes:
                 raise GraphError(
-                    f"composition[{i}][{k}]", f"unknown node {n!r}; valid nodes: {', '.join(sorted(nodes))}"
+                    f"composition[{i}][{k}]", f"unknown node {n!r}; valid nodes: {listing(sorted(nodes))}"
                 )
         if parent in parts:
             raise GraphError(
@@ -128,21 +195,40 @@ def _check_tree(g: AssemblyGraph) -> None:
             )
         parent_of[child] = parent
         child_count[parent] = child_count.get(parent, 0) + 1
+        if child_count[parent] > MAX_CHILDREN:
+            raise GraphError(f"composition[{i}]", f"{parent!r} has more than {MAX_CHILDREN} children")
     roots = sorted(n for n in nodes if n not in parent_of)
     if len(roots) != 1:
-        raise GraphError("composition", f"the composition must be a tree with one root, found roots {roots}")
-    # Every node must reach the root without revisiting a node.
-    for n in sorted(nodes):
-        seen = {n}
-        cur = n
-        while cur in parent_of:
+        raise GraphError(
+            "composition", f"the composition must be a tree with one root, found roots {listing(roots)}"
+        )
+    # Walk down from the root (iteratively: any depth); a node it never reaches sits on a cycle's branch.
+    enter: dict[str, int] = {}
+    leave: dict[str, int] = {}
+    stack: list[tuple[str, int, bool]] = [(roots[0], 0, False)]
+    clock = 0
+    while stack:
+        n, depth, done = stack.pop()
+        if done:
+            leave[n] = clock
+            continue
+        if depth > MAX_DEPTH:
+            raise GraphError("composition", f"the composition is deeper than {MAX_DEPTH} levels (at {n!r})")
+        enter[n] = clock
+        clock += 1
+        stack.append((n, depth, True))
+        stack.extend((k, depth + 1, False) for k in reversed(g.children.get(n, ())))
+    if len(enter) != len(nodes):
+        cur = min(nodes - enter.keys())
+        seen = {cur}
+        while parent_of[cur] not in seen:  # every unreached node's chain of parents loops
             cur = parent_of[cur]
-            if cur in seen:
-                raise GraphError("composition", f"cycle through {cur!r}")
             seen.add(cur)
+        raise GraphError("composition", f"cycle through {parent_of[cur]!r}")
     for i, a in enumerate(g.assemblies):
         if child_count.get(a.id, 0) < 2:
             raise GraphError(f"assemblies[{i}]", f"sub-assembly {a.id!r} needs at least two children")
+    return Spans(enter, leave)
 
 
 def _layout(p: Part) -> list[tuple[Any, ...]]:
@@ -167,7 +253,7 @@ def _check_equivalence(g: AssemblyGraph) -> None:
             if n not in g.part_by_id:
                 raise GraphError(
                     f"equivalence[{i}][{k}]",
-                    f"{n!r} is not a part; valid parts: {', '.join(sorted(g.part_by_id))}",
+                    f"{n!r} is not a part; valid parts: {listing(sorted(g.part_by_id))}",
                 )
         if a == b:
             raise GraphError(f"equivalence[{i}]", f"part {a!r} is trivially equivalent to itself")
@@ -175,7 +261,7 @@ def _check_equivalence(g: AssemblyGraph) -> None:
             raise GraphError(f"equivalence[{i}]", f"parts {a!r} and {b!r} have different attachment layouts")
 
 
-def _check_connections(g: AssemblyGraph) -> None:
+def _check_connections(g: AssemblyGraph, spans: Spans) -> None:
     nodes = set(g.node_ids)
     parent = g.parent
     used: dict[tuple[str, str], str] = {}
@@ -185,7 +271,7 @@ def _check_connections(g: AssemblyGraph) -> None:
         for k, n in enumerate(e.nodes):
             if n not in nodes:
                 raise GraphError(
-                    f"{p}.nodes[{k}]", f"unknown node {n!r}; valid nodes: {', '.join(sorted(nodes))}"
+                    f"{p}.nodes[{k}]", f"unknown node {n!r}; valid nodes: {listing(sorted(nodes))}"
                 )
         a, b = e.nodes
         if a == b:
@@ -206,24 +292,26 @@ def _check_connections(g: AssemblyGraph) -> None:
             raise GraphError(f"{p}.instances", "a connection edge needs at least one instance")
         for j, inst in enumerate(e.instances):
             q = f"{p}.instances[{j}]"
-            _check_instance(g, inst, q, e.nodes, used)
-    # Children of every sub-assembly must be joined into one component by connection edges.
+            _check_instance(g, inst, q, e.nodes, used, spans)
+    # Children of every sub-assembly must be joined into one component by connection edges (union-find).
+    rep = {n: n for n in nodes}
+
+    def find(x: str) -> str:
+        while rep[x] != x:
+            rep[x] = rep[rep[x]]
+            x = rep[x]
+        return x
+
+    for e in g.connections:  # the ends are siblings (checked above)
+        rep[find(e.nodes[0])] = find(e.nodes[1])
     for asm in g.assemblies:
         kids = g.children[asm.id]
-        group = {kids[0]}
-        changed = True
-        while changed:
-            changed = False
-            for e in g.connections:
-                x, y = e.nodes
-                if (x in group) != (y in group) and x in kids and y in kids:
-                    group |= {x, y}
-                    changed = True
-        if len(group) != len(kids):
-            missing = [k for k in kids if k not in group]
+        missing = [k for k in kids if find(k) != find(kids[0])]
+        if missing:
             raise GraphError(
                 "connections",
-                f"children of {asm.id!r} are not all connected: {missing} are not joined to {kids[0]!r}",
+                f"children of {asm.id!r} are not all connected: [{listing(map(repr, missing))}] are not "
+                f"joined to {kids[0]!r}",
             )
 
 
@@ -233,6 +321,7 @@ def _check_instance(
     q: str,
     ends: tuple[str, str],
     used: dict[tuple[str, str], str],
+    spans: Spans,
 ) -> None:
     if inst.type not in CONNECTION_TYPES:
         raise GraphError(f"{q}.type", f"{inst.type!r} is not one of: {', '.join(CONNECTION_TYPES)}")
@@ -265,18 +354,18 @@ def _check_instance(
         part = g.part_by_id.get(ref.part)
         if part is None:
             raise GraphError(
-                f"{path}.part", f"unknown part {ref.part!r}; valid parts: {', '.join(sorted(g.part_by_id))}"
+                f"{path}.part", f"unknown part {ref.part!r}; valid parts: {listing(sorted(g.part_by_id))}"
             )
-        under = g.leaves(end)
-        if ref.part not in under:
+        if not spans.under(ref.part, end):
             raise GraphError(
-                f"{path}.part", f"part {ref.part!r} is not under {end!r}; valid parts: {', '.join(under)}"
+                f"{path}.part",
+                f"part {ref.part!r} is not under {end!r}; valid parts: {listing(g.leaves(end))}",
             )
         att = part.attachment_by_id.get(ref.point)
         if att is None:
             raise GraphError(
                 f"{path}.point",
-                f"part {ref.part!r} has no attachment {ref.point!r}; valid: {', '.join(part.attachment_by_id)}",
+                f"part {ref.part!r} has no attachment {ref.point!r}; valid: {listing(part.attachment_by_id)}",
             )
         key = (ref.part, ref.point)
         if key in used:

@@ -1,0 +1,151 @@
+"""Graphs from strangers: size, depth and magnitude limits with clear errors, iterative (any depth) and
+near-linear validation and planning, and errors instead of tracebacks for files that are not graphs."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from connector_envs.graph import AssemblyGraph, GraphError, load_graph
+from connector_envs.graph import plan as planning
+from connector_envs.graph import validate as rules
+from connector_envs.graph.model import Join, Operation
+from tests.graphgen import deep_graph, wide_graph
+
+
+def quadratic_plan(g: AssemblyGraph) -> tuple[tuple[Operation, ...], tuple[Join, ...]]:
+    """The planner as it was before it was made iterative and near-linear (recursive, scanning every edge
+    for every join): the reference the fast one must agree with, operation for operation."""
+    ops: list[Operation] = []
+    joins: list[Join] = []
+
+    def build(node: str) -> planning._Group:
+        kids = g.children.get(node, ())
+        if not kids:
+            return planning._Group(members={node}, bodies=[node])
+        child_groups = {k: build(k) for k in kids}
+        groups = {
+            k: planning._Group(members={k}, bodies=list(c.bodies), frontier=set(c.frontier))
+            for k, c in child_groups.items()
+        }
+        edges = [e for e in g.connections if e.nodes[0] in groups and e.nodes[1] in groups]
+        done: set[int] = set()
+        for ei, edge in enumerate(edges):
+            if ei in done:
+                continue
+            g1, g2 = groups[edge.nodes[0]], groups[edge.nodes[1]]
+            fixed, held = (g2, g1) if len(g2.bodies) > len(g1.bodies) else (g1, g2)
+            batch = [
+                (ej, e)
+                for ej, e in enumerate(edges)
+                if ej not in done and planning._between(groups, e, fixed, held)
+            ]
+            done.update(ej for ej, _ in batch)
+            first = len(ops)
+            join_edges = [e for _, e in batch]
+            start = (tuple(fixed.bodies), tuple(held.bodies))
+            planning._join(g, node, fixed, held, join_edges, ops)
+            instances = tuple(i.id for e in join_edges for i in e.instances)
+            joins.append(Join(len(joins), node, *start, instances, tuple(range(first, len(ops)))))
+            for m in held.members:
+                groups[m] = fixed
+            fixed.members |= held.members
+        return groups[kids[0]]
+
+    build(g.root)
+    return tuple(ops), tuple(joins)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_fast_planner_agrees_with_the_quadratic_one(seed):
+    n, branching = (5, 20, 60, 150)[seed % 4], (2, 3, 6)[seed % 3]
+    g = load_graph(wide_graph(n, branching, seed))
+    assert g.operations() and (g.operations(), g.joins()) == quadratic_plan(g)
+
+
+def test_the_shipped_graphs_plan_as_before():
+    from connector_envs.registry import TASKS
+    from connector_envs.resources import graphs_dir
+
+    for task in TASKS:
+        g = load_graph(graphs_dir() / f"{task}.json")
+        assert (g.operations(), g.joins()) == quadratic_plan(g), task
+
+
+def test_a_ten_thousand_part_graph_validates_and_plans():
+    data = wide_graph(10_000, 8, 0)
+    g = load_graph(data)  # ~2 s; it took 7 s validating and minutes planning flat ones before
+    ops = g.operations()
+    assert len(g.parts) == 10_000 and len(ops) >= len(data["connections"])
+    assert len(g.leaves(g.root)) == 10_000
+
+
+def test_a_composition_deeper_than_pythons_recursion_limit_works_up_to_the_limit():
+    g = load_graph(deep_graph(rules.MAX_DEPTH))  # recursion failed at 500 levels before
+    assert len(g.operations()) >= rules.MAX_DEPTH and len(g.leaves(g.root)) == rules.MAX_DEPTH + 1
+    with pytest.raises(GraphError, match=f"deeper than {rules.MAX_DEPTH} levels"):
+        load_graph(deep_graph(rules.MAX_DEPTH + 1))
+
+
+def test_a_cycle_is_still_named():
+    data = wide_graph(6, 2, 0)
+    data["assemblies"] += [{"id": "x", "name": "x"}, {"id": "y", "name": "y"}]
+    data["composition"] += [["x", "y"], ["y", "x"]]  # each has a parent, so the root stays the only one
+    with pytest.raises(GraphError, match=r"cycle through '[xy]'"):
+        load_graph(data)
+
+
+@pytest.mark.parametrize(
+    ("where", "value", "words"),
+    [
+        (("parts", 0, "attachments", 0, "position"), [1e300, 0.0, 0.0], "within 100 m"),
+        (("parts", 0, "attachments", 0, "diameter"), 1e300, "at most 10 m"),
+        (("connectors", 0, "length"), 1e6, "at most 10 m"),
+    ],
+)
+def test_huge_magnitudes_are_refused(where, value, words):
+    data = wide_graph(3, 2, 0)
+    obj = data
+    for key in where[:-1]:
+        obj = obj[key]
+    obj[where[-1]] = value
+    with pytest.raises(GraphError, match=words):
+        load_graph(data)
+    obj[where[-1]] = [0.01, 0.0, 0.0] if where[-1] == "position" else 0.005  # positive control
+    load_graph(data)
+
+
+def test_size_limits_are_clear(monkeypatch):
+    monkeypatch.setattr(rules, "MAX_NODES", 50)
+    with pytest.raises(GraphError, match="at most 50 are supported"):
+        load_graph(wide_graph(60, 4, 0))
+    monkeypatch.setattr(rules, "MAX_CHILDREN", 3)
+    with pytest.raises(GraphError, match="more than 3 children"):
+        load_graph(wide_graph(20, 4, 0))
+
+
+def test_error_messages_list_a_few_names_not_ten_thousand():
+    data = wide_graph(5_000, 8, 0)
+    data["connections"][0]["nodes"][0] = "nowhere"
+    with pytest.raises(GraphError, match=r"and 5[0-9]{3} more") as err:
+        load_graph(data)
+    assert len(str(err.value)) < 600
+
+
+def test_files_that_are_not_graphs_give_graph_errors(tmp_path):
+    path = tmp_path / "g.json"
+    path.write_bytes(b'{"name": "caf\xe9"}')
+    with pytest.raises(GraphError, match="not UTF-8"):
+        load_graph(path)
+    path.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(GraphError, match=r"nests too deeply|not valid JSON"):
+        load_graph(path)
+    # from_json parses the text it is given; a JSON string is not a file name to open
+    with pytest.raises(GraphError, match="a graph is a JSON object, got str"):
+        AssemblyGraph.from_json(json.dumps("graphs/chair.json"))
+    with pytest.raises(GraphError, match="got list"):
+        AssemblyGraph.from_json("[]")
+    with pytest.raises(TypeError, match="path or parsed JSON"):
+        load_graph(42)  # type: ignore[arg-type]
+    assert AssemblyGraph.from_json(json.dumps(wide_graph(3, 2, 0))).parts  # positive control
