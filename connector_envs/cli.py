@@ -97,7 +97,29 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     print()
     print(markdown(board))
     print(f"wrote {args.out}/leaderboard.{{json,csv,md,png}} and {args.out}/trials.jsonl")
+    if args.reference:
+        _print_against_reference(board, Path(args.reference), Path(args.out))
     return 0
+
+
+def _print_against_reference(board: dict, reference: Path, out: Path) -> None:
+    """This run beside a reference run's tables (``REFERENCE/leaderboard.json``), written to
+    ``OUT/against_reference.md`` too."""
+    import json
+
+    from .benchmark.report import reference_markdown
+
+    path = reference / "leaderboard.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"no leaderboard.json in {reference}: run or check out the reference first")
+    ref = json.loads(path.read_text())
+    per_op = ref.get("settings", {}).get("trials", "?")
+    text = (
+        f"Against {reference} ({ref['trials']} trials, {per_op} per operation and strategy): the same "
+        "operations, other hidden offsets.\n\n" + reference_markdown(board, ref, "reference")
+    )
+    (out / "against_reference.md").write_text(text)
+    print(text)
 
 
 def _train_cmd(args: argparse.Namespace) -> int:
@@ -155,7 +177,34 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
         isolate=not args.in_process,
     )
     print(markdown(board))
+    if args.compare:
+        print(_paired_report(Path(args.out), f"policy:{args.policy}", args.compare, task, args.operation))
     return 0
+
+
+def _paired_report(out: Path, policy: str, others: list[str], task: str, operation: int) -> str:
+    """The policy against each compared strategy on the same trials (exact McNemar), also written to
+    ``OUT/paired.md`` and ``OUT/paired.json``."""
+    import json
+
+    from .benchmark import load_records
+    from .benchmark.paired import paired_comparison, paired_markdown
+    from .benchmark.records import model_fingerprint
+
+    names = [policy, *others]
+    versions = {n: model_fingerprint(n) for n in names}
+    records = [
+        r
+        for r in load_records(out / "trials.jsonl")
+        if r.strategy in versions
+        and r.model_sha == versions[r.strategy]
+        and (r.task, r.operation) == (task, operation)
+    ]
+    comparisons = [paired_comparison(records, policy, other) for other in others]
+    text = paired_markdown(comparisons)
+    (out / "paired.md").write_text(text)
+    (out / "paired.json").write_text(json.dumps([c.as_dict() for c in comparisons], indent=1) + "\n")
+    return "Paired on the same trials (same hidden offsets):\n\n" + text
 
 
 def _extraction_eval_cmd(args: argparse.Namespace) -> int:
@@ -238,6 +287,11 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument(
         "--report-only", action="store_true", help="run nothing: aggregate the trials already in --out"
     )
+    lb.add_argument(
+        "--reference",
+        help="a leaderboard folder to hold this run against (e.g. baselines/leaderboard-full): the "
+        "difference per task and strategy, and the order of the strategies per task",
+    )
     _add_reuse_argument(lb)
     lb.set_defaults(func=_leaderboard_cmd)
 
@@ -276,7 +330,12 @@ def build_parser() -> argparse.ArgumentParser:
     evp.add_argument("--operation", type=int, required=True)
     evp.add_argument("--trials", type=int, default=100)
     evp.add_argument("--workers", type=int, default=1)
-    evp.add_argument("--compare", nargs="*", default=["grid"], help="scripted strategies to run beside it")
+    evp.add_argument(
+        "--compare",
+        nargs="*",
+        default=["grid"],
+        help="strategies to run beside it; each is compared with the policy trial by trial (exact McNemar)",
+    )
     evp.add_argument("--out", default="out/evaluate")
     _add_reuse_argument(evp)
     evp.set_defaults(func=_evaluate_cmd)

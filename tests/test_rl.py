@@ -75,6 +75,27 @@ def test_saved_policy_reloads_and_evaluates_deterministically(trained, tmp_path)
     assert len(essence(tmp_path / "a")) == 2
 
 
+def test_evaluate_compares_the_policy_with_each_strategy_trial_by_trial(trained, tmp_path, capsys):
+    import json
+
+    from connector_envs.cli import main
+
+    out = tmp_path / "ev"
+    args = ["evaluate", "--policy", str(trained), "--env", "Connector/Plane-v0", "--operation", "1"]
+    assert (
+        main([*args, "--trials", "3", "--compare", "grid", "random", "--out", str(out), "--in-process"]) == 0
+    )
+    printed = capsys.readouterr().out
+    assert "McNemar p" in printed and printed.count(f"| policy:{trained} |") == 2
+    rows = json.loads((out / "paired.json").read_text())
+    records = load_records(out / "trials.jsonl")
+    for row in rows:  # the counts are the records', paired by seed
+        wins = {r.seed: r.success for r in records if r.strategy == row["b"]}
+        mine = {r.seed: r.success for r in records if r.strategy == row["a"]}
+        assert row["pairs"] == 3 and row["b_successes"] == sum(wins.values())
+        assert row["only_a"] == sum(mine[s] and not wins[s] for s in wins)
+
+
 def test_a_retrained_model_at_the_same_path_is_rerun(trained, tmp_path):
     import shutil
 

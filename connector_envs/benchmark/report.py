@@ -4,6 +4,7 @@ chart, and the paper's Table 4 beside them."""
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 from collections import defaultdict
 from pathlib import Path
@@ -130,6 +131,42 @@ def markdown(board: dict[str, Any]) -> str:
         lines.append("No trial ended in a simulator fault.")
     if settings.get("missing"):
         lines.append(f"**Incomplete**: {settings['missing']} trials of these settings have not run yet.")
+    return "\n".join(lines) + "\n"
+
+
+def ranking(rates: dict[str, float]) -> str:
+    """Strategies from the least to the most successful, ``a < b`` (``a = b`` when equal to 3 places)."""
+    order = sorted(rates, key=lambda s: (round(rates[s], 3), s))
+    text = order[0]
+    for prev, s in itertools.pairwise(order):
+        text += (" = " if round(rates[prev], 3) == round(rates[s], 3) else " < ") + s
+    return text
+
+
+def reference_markdown(board: dict[str, Any], reference: dict[str, Any], name: str) -> str:
+    """How far this run's task rates are from a reference run's (e.g. the committed full protocol), and
+    whether the strategies come in the same order per task."""
+    lines = [
+        f"| strategy | task | this run [95 %] | {name} | difference | {name} inside this run's interval |",
+        "|---|---|---|---|---|---|",
+    ]
+    ci = board.get("tasks_ci95", {})
+    for s, rates in board["tasks"].items():
+        for t, rate in rates.items():
+            ref = reference["tasks"].get(s, {}).get(t)
+            if ref is None:
+                continue
+            low, high = ci.get(s, {}).get(t, [rate, rate])
+            lines.append(
+                f"| {s} | {TITLES.get(t, t)} | {rate:.3f} [{low:.2f}, {high:.2f}] | {ref:.3f} | {rate - ref:+.3f} "
+                f"| {'yes' if low <= ref <= high else '**no**'} |"
+            )
+    lines += ["", f"| task | order in this run | order in {name} |", "|---|---|---|"]
+    for t in TASKS:
+        here = {s: v[t] for s, v in board["tasks"].items() if t in v and t in reference["tasks"].get(s, {})}
+        if len(here) > 1:
+            there = {s: reference["tasks"][s][t] for s in here}
+            lines.append(f"| {TITLES[t]} | {ranking(here)} | {ranking(there)} |")
     return "\n".join(lines) + "\n"
 
 
