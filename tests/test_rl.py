@@ -344,3 +344,52 @@ def test_selection_runs_every_saved_model_on_validation_seeds_only(trained, tmp_
         select_checkpoint(tmp_path)
     with pytest.raises(ValueError, match="below the leaderboard's 10000"):
         select_checkpoint(trained.parent, episodes=1001)
+
+
+@pytest.mark.parametrize(
+    ("body", "words"),
+    [
+        ("ppo:\n  default:\n    policy: MlpPolicy\n    seed: 3\n", "set by the trainer"),
+        ("ppo:\n  default:\n    policy: MlpPolicy\n    verbose: 1\n", "set by the trainer"),
+        ("ppo:\n  default:\n    policy: MlpPolicy\n    n_steps: -5\n", "n_steps must be a whole number >= 1"),
+        ("ppo:\n  default:\n    policy: MlpPolicy\n    n_steps: 2.5\n", "n_steps must be a whole number"),
+        (
+            "ppo:\n  default:\n    policy: MlpPolicy\n    learning_rate: .nan\n",
+            "learning_rate must be a finite",
+        ),
+        ("ppo:\n  default:\n    policy: MlpPolicy\n    gamma: 1.5\n", r"gamma must be a number in \(0, 1\]"),
+        (
+            "ppo:\n  default:\n    policy: MlpPolicy\n    learning_rate: {start: .inf, end: 1}\n",
+            "learning_rate",
+        ),
+        ("ppo:\n  default:\n    policy: MlpPolicy\n  x: [1, 2\n", "not valid YAML at line 5"),
+    ],
+)
+def test_bad_hyperparameter_files_are_clear_before_anything_runs(tmp_path, body, words):
+    path = tmp_path / "h.yml"
+    path.write_text(body)
+    with pytest.raises(ConfigError, match=words) as err:
+        load_hyperparams("ppo", "Connector/Plane-v0", path)
+    assert "<unicode string>" not in str(err.value)
+
+
+def test_every_shipped_hyperparameter_file_passes_the_checks():
+    from pathlib import Path
+
+    for algo in ("ppo", "sac"):  # the shipped defaults
+        load_hyperparams(algo, "Connector/Plane-v0")
+    runs = sorted(Path("baselines/rl").glob("*/hyperparams.yml"))  # each committed run's own (PPO)
+    assert runs
+    for f in runs:
+        (env_id,) = yaml.safe_load(f.read_text())["ppo"]
+        load_hyperparams("ppo", env_id, f)
+
+
+def test_non_utf8_hyperparameters_and_zero_steps_are_refused(tmp_path):
+    path = tmp_path / "h.yml"
+    path.write_bytes(b"ppo:\n  default:\n    policy: Mlp\xffPolicy\n")
+    with pytest.raises(ConfigError, match="not UTF-8"):
+        load_hyperparams("ppo", "Connector/Plane-v0", path)
+    with pytest.raises(ConfigError, match="steps must be a whole number >= 1"):
+        train("Connector/Plane-v0", 0, steps=0, out=tmp_path / "x", progress=False)
+    assert not (tmp_path / "x").exists()  # nothing written

@@ -5,6 +5,7 @@ evaluation callback, a progress bar, ``progress.csv`` and a learning-curve PNG."
 from __future__ import annotations
 
 import inspect
+import math
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -51,12 +52,21 @@ def load_hyperparams(
             nor one of :data:`EXTRA_KEYS`, or a file that is not a YAML mapping.
     """
     cls = _algo_class(algo)
-    text = (
-        Path(path).read_text()
+    name = str(path) if path else "the shipped hyperparams.yml"
+    raw = (
+        Path(path).read_bytes()
         if path
-        else (resources.files("connector_envs.rl") / "hyperparams.yml").read_text()
+        else (resources.files("connector_envs.rl") / "hyperparams.yml").read_bytes()
     )
-    data = yaml.safe_load(text)
+    try:
+        data = yaml.safe_load(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{name} is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{name} is not valid YAML{where}: {problem}") from None
     if not isinstance(data, dict) or not isinstance(data.get(algo, {}), dict):
         raise ConfigError("hyperparameters must be a mapping {algo: {env id or default: {key: value}}}")
     section = data.get(algo, {})
@@ -68,9 +78,17 @@ def load_hyperparams(
     valid = (
         set(inspect.signature(cls.__init__).parameters) - {"self", "env", "_init_setup_model"} | EXTRA_KEYS
     )
+    owned = sorted(set(params) & TRAINER_KEYS)
+    if owned:
+        raise ConfigError(
+            f"{owned} are set by the trainer (the seed by --seed), not by a hyperparameter file"
+        )
     bad = sorted(set(params) - valid)
     if bad:
-        raise ConfigError(f"unknown {algo} hyperparameters {bad}; valid: {', '.join(sorted(valid))}")
+        raise ConfigError(
+            f"unknown {algo} hyperparameters {bad}; valid: {', '.join(sorted(valid - TRAINER_KEYS))}"
+        )
+    _check_numbers(params)
     required = {
         n
         for n, p in inspect.signature(cls.__init__).parameters.items()
@@ -85,6 +103,32 @@ def load_hyperparams(
     return params
 
 
+#: Constructor arguments the trainer sets itself.
+TRAINER_KEYS = {"seed", "verbose"}
+#: Numeric hyperparameters and the values they may take (any other number must at least be finite).
+POSITIVE_INTS = {"n_steps", "batch_size", "n_epochs", "buffer_size", "n_envs"}
+NON_NEGATIVE_INTS = {"learning_starts"}
+UNIT_INTERVAL = {"gamma", "gae_lambda", "tau"}
+POSITIVE = {"learning_rate", "max_grad_norm"}
+
+
+def _check_numbers(params: dict[str, Any]) -> None:
+    """Numbers in range before anything runs (``n_steps: -5`` or ``learning_rate: .nan`` fail late or not
+    at all inside SB3)."""
+    for key, v in params.items():
+        number = isinstance(v, int | float) and not isinstance(v, bool)
+        if key in POSITIVE_INTS | NON_NEGATIVE_INTS:
+            low = 1 if key in POSITIVE_INTS else 0
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= low):
+                raise ConfigError(f"{key} must be a whole number >= {low}, got {v!r}")
+        elif number and not math.isfinite(v):
+            raise ConfigError(f"{key} must be a finite number, got {v!r}")
+        elif key in UNIT_INTERVAL and not (number and 0 < v <= 1):
+            raise ConfigError(f"{key} must be a number in (0, 1], got {v!r}")
+        elif key in POSITIVE and not isinstance(v, dict) and not (number and v > 0):
+            raise ConfigError(f"{key} must be a number > 0, got {v!r}")
+
+
 def learning_rate_schedule(value: dict[str, Any]) -> Any:
     """``learning_rate: {start: 3.0e-4, end: 3.0e-5}``: linear from ``start`` to ``end`` over the training
     (SB3's ``LinearSchedule``; a plain number is a constant rate).
@@ -94,7 +138,10 @@ def learning_rate_schedule(value: dict[str, Any]) -> Any:
     """
     from stable_baselines3.common.utils import LinearSchedule
 
-    numbers = all(isinstance(value.get(k), int | float) and value[k] > 0 for k in ("start", "end"))
+    numbers = all(
+        isinstance(value.get(k), int | float) and math.isfinite(value[k]) and value[k] > 0
+        for k in ("start", "end")
+    )
     if set(value) != {"start", "end"} or not numbers:
         raise ConfigError(
             f"learning_rate must be a number > 0 or a mapping {{start: > 0, end: > 0}} (linear), got {value!r}"
@@ -252,6 +299,8 @@ def train(
 
     if env_id not in ENV_IDS:
         raise ConfigError(f"unknown env {env_id!r}; valid: {', '.join(ENV_IDS)}")
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
+        raise ConfigError(f"steps must be a whole number >= 1, got {steps!r}")
     params = load_hyperparams(algo, env_id, hyperparams, residual=residual is not None)
     cls = _algo_class(algo)
     n_envs = int(params.pop("n_envs", 1))
