@@ -17,7 +17,7 @@ from docsection import write_section
 
 from connector_envs.benchmark import load_records, markdown, run_leaderboard
 from connector_envs.benchmark.paired import paired_comparison, paired_markdown
-from connector_envs.benchmark.records import model_fingerprint
+from connector_envs.benchmark.records import is_current
 from connector_envs.registry import TASKS, TITLES
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -28,7 +28,7 @@ HARD = 0.95
 
 
 def paired_section(out: Path, strategies: list[str]) -> str:
-    records = [r for r in load_records(out / "trials.jsonl") if r.model_sha == model_fingerprint(r.strategy)]
+    records = [r for r in load_records(out / "trials.jsonl") if is_current(r)]
     rows = []
     for task in TASKS:
         mine = [r for r in records if r.task == task]

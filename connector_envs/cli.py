@@ -189,16 +189,13 @@ def _paired_report(out: Path, policy: str, others: list[str], task: str, operati
 
     from .benchmark import load_records
     from .benchmark.paired import paired_comparison, paired_markdown
-    from .benchmark.records import model_fingerprint
+    from .benchmark.records import is_current, model_fingerprint
 
-    names = [policy, *others]
-    versions = {n: model_fingerprint(n) for n in names}
+    versions = {n: model_fingerprint(n) for n in [policy, *others]}
     records = [
         r
         for r in load_records(out / "trials.jsonl")
-        if r.strategy in versions
-        and r.model_sha == versions[r.strategy]
-        and (r.task, r.operation) == (task, operation)
+        if r.strategy in versions and is_current(r, versions) and (r.task, r.operation) == (task, operation)
     ]
     comparisons = [paired_comparison(records, policy, other) for other in others]
     text = paired_markdown(comparisons)

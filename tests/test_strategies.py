@@ -295,3 +295,29 @@ def test_a_leaderboard_folder_remembers_its_settings(tmp_path, capsys):
     # positive control: asking for more trials than the folder has says how many are missing
     assert cli([*base, "--report-only", "--trials", "2"]) == 0
     assert json.loads((out / "leaderboard.json").read_text())["settings"]["missing"] == 12
+
+
+def test_records_of_another_simulation_or_strategy_version_are_rerun_not_counted(tmp_path):
+    from connector_envs.benchmark.records import SIMULATION_VERSION
+
+    kw = {"tasks": ["lego_figure"], "strategies": ["grid"], "trials": 2, "operations": [4], "progress": False}
+    run_leaderboard(tmp_path, **kw)
+    path = tmp_path / "trials.jsonl"
+    fresh = [json.loads(line) for line in path.read_text().splitlines()]
+    assert all(r["sim_version"] == SIMULATION_VERSION and r["model_sha"] == "scripted-2" for r in fresh)
+    stale = [
+        {**fresh[0], "sim_version": SIMULATION_VERSION - 1, "success": not fresh[0]["success"]},
+        {**fresh[1], "model_sha": "", "success": not fresh[1]["success"]},  # the previous release's strategy
+    ]
+    path.write_text("".join(json.dumps(r) + "\n" for r in stale))
+    board = run_leaderboard(tmp_path, **kw)  # both rerun: the stale outcomes are not counted
+    assert board["trials"] == 2
+    counted = [
+        r for r in load_records(path) if r.sim_version == SIMULATION_VERSION and r.model_sha == "scripted-2"
+    ]
+    assert sorted((r.seed, r.success) for r in counted) == sorted((r["seed"], r["success"]) for r in fresh)
+    assert len(load_records(path)) == 4  # the stale lines are kept, not counted
+    # positive control: current records are reused, nothing reruns
+    before = path.read_text()
+    run_leaderboard(tmp_path, **kw)
+    assert path.read_text() == before

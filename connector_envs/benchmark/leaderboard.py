@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..registry import TASKS
-from .records import TrialRecord, load_records, model_fingerprint
+from .records import TrialRecord, is_current, load_records, model_fingerprint
 from .report import aggregate, write_outputs
 from .runner import BACKENDS, batches_of, check_strategy_names, run_batches, trial_keys
 from .seeds import FIRST_LEADERBOARD_SEED
@@ -87,9 +87,7 @@ def run_leaderboard(
     models = {s: model_fingerprint(s) for s in strategies}  # a retrained policy's old records do not count
 
     def current(r: TrialRecord) -> bool:
-        return (
-            r.key in wanted and r.perturbation == perturbation and r.model_sha == models.get(r.strategy, "")
-        )
+        return r.key in wanted and r.perturbation == perturbation and is_current(r, models)
 
     with exclusive(out):
         existing = repair(path)

@@ -37,6 +37,7 @@ class TrialRecord:
     sim_fault: str = ""
     model_sha: str = ""  # the strategy's version: a saved model's fingerprint, or the scripted strategies'
     # version (model_fingerprint)
+    sim_version: int = 0  # the simulation's version (SIMULATION_VERSION); 0: made before records carried it
 
     @property
     def key(self) -> TrialKey:
@@ -62,7 +63,7 @@ def parse_record(line: str) -> TrialRecord | None:
     values = {}
     for name, types in _FIELD_TYPES.items():
         if name not in data:
-            if name in ("sim_fault", "model_sha"):  # written before these were recorded
+            if name in ("sim_fault", "model_sha", "sim_version"):  # written before these were recorded
                 continue
             return None
         value = data[name]
@@ -97,11 +98,28 @@ def parse_records(lines: list[str]) -> list[TrialRecord]:
     out, seen = [], set()
     for line in lines:
         record = parse_record(line)
-        if record is None or (record.key, record.perturbation, record.model_sha) in seen:
+        version = (record.key, record.perturbation, record.model_sha, record.sim_version) if record else None
+        if record is None or version in seen:
             continue
-        seen.add((record.key, record.perturbation, record.model_sha))
+        seen.add(version)
         out.append(record)
     return out
+
+
+#: The simulation's version, in every record (``sim_version``): bump it with any change of physics,
+#: geometry, assets or protocol that changes trial outcomes, so that a resumed or reused leaderboard reruns
+#: the trials instead of counting another simulation's. 1: the paper-reproduction release; 2: the fixed
+#: simulation (connector physics, legal starts, hidden offset on the fixed component, fault detection).
+SIMULATION_VERSION = 2
+
+
+def is_current(record: TrialRecord, fingerprints: dict[str, str] | None = None) -> bool:
+    """Whether ``record`` was made by this simulation and by the strategy as it is now (its fingerprint in
+    ``fingerprints``, strategy -> :func:`model_fingerprint`, computed here when not given)."""
+    want = fingerprints[record.strategy] if fingerprints and record.strategy in fingerprints else None
+    if want is None:
+        want = model_fingerprint(record.strategy)
+    return record.sim_version == SIMULATION_VERSION and record.model_sha == want
 
 
 def model_fingerprint(strategy: str) -> str:

@@ -14,7 +14,7 @@ from ..env import AssemblyEnv
 from ..strategies import HideGroundTruth, run_episode
 from ..strategies.isolated import VALID_NAMES, IsolatedStrategy, is_strategy_name, make_strategy
 from ..task import load_task
-from .records import TrialKey, TrialRecord, model_fingerprint
+from .records import SIMULATION_VERSION, TrialKey, TrialRecord, model_fingerprint
 from .seeds import env_seed, trial_seed
 
 #: Parallel backends of :func:`run_batches`.
@@ -71,6 +71,7 @@ def run_trial(key: TrialKey, perturbation: float = 0.003, isolate: bool = True) 
         perturbation,
         outcome.sim_fault,
         model_fingerprint(key.strategy),
+        SIMULATION_VERSION,
     )
 
 

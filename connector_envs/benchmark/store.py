@@ -9,7 +9,7 @@ from contextlib import contextmanager
 from dataclasses import asdict
 from pathlib import Path
 
-from .records import TrialKey, TrialRecord, load_records, parse_records, read_lines
+from .records import TrialKey, TrialRecord, is_current, load_records, parse_records, read_lines
 
 
 def repair(path: Path) -> list[TrialRecord]:
@@ -58,16 +58,15 @@ def copy_records(
     sources: Sequence[Path], path: Path, keys: set[TrialKey], perturbation: float, models: dict[str, str]
 ) -> list[TrialRecord]:
     """Append to ``path`` the records of ``keys`` found in ``sources`` (the first one found of each) that
-    were made by the same models (``models``: strategy -> current fingerprint)."""
+    were made by the same models (``models``: strategy -> current fingerprint) on this simulation."""
     copied: dict[TrialKey, TrialRecord] = {}
     for source in sources:
         for r in load_records(Path(source)):
-            current = models.get(r.strategy, "")
             if (
                 r.key in keys
                 and r.key not in copied
                 and r.perturbation == perturbation
-                and r.model_sha == current
+                and is_current(r, models)
             ):
                 copied[r.key] = r
     if copied:

@@ -17,7 +17,7 @@ from typing import Any
 import yaml
 
 from ..benchmark import FIRST_LEADERBOARD_SEED, VALIDATION_SEED, load_records, run_leaderboard
-from ..benchmark.records import model_fingerprint
+from ..benchmark.records import is_current
 from ..registry import ENV_IDS
 
 _STEPS = re.compile(r"model_(\d+)_steps\.zip$")
@@ -89,7 +89,7 @@ def select_checkpoint(
     records = [
         r
         for r in load_records(out / "trials.jsonl")
-        if r.seed in seeds and r.operation == operation and r.model_sha == model_fingerprint(r.strategy)
+        if r.seed in seeds and r.operation == operation and is_current(r)
     ]
 
     def summary(name: str) -> tuple[float, float | None]:
