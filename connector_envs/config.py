@@ -25,6 +25,22 @@ NON_NEGATIVE = (
     "sensor_noise",
 )
 POSITIVE = ("timestep", "control_frequency", "success_rotation", "success_translation")
+#: Upper bounds (SI units): beyond them nothing is simulated that the benchmark means (a 1e300 offset
+#: overflows the reward to -inf before any fault check can see it).
+MAXIMA = {
+    "perturbation": 0.05,
+    "rotation_perturbation": math.pi,
+    "start_height": 0.5,
+    "distance_weight": 1e6,
+    "time_penalty": 1e3,
+    "sensor_noise": 100.0,
+    "timestep": 0.01,
+    "control_frequency": 1000.0,
+    "success_rotation": math.pi,
+    "success_translation": 0.05,
+    "insertion_budget": 1_000_000,
+    "screw_budget": 1_000_000,
+}
 
 
 @dataclass(frozen=True)
@@ -56,9 +72,14 @@ class EnvConfig:
     def __post_init__(self) -> None:
         for name in NON_NEGATIVE + POSITIVE:
             value = getattr(self, name)
-            if not math.isfinite(value) or value < 0 or (name in POSITIVE and value == 0):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise ValueError(f"{name} must be a number, got {value!r}")
+            low = value < 0 or (name in POSITIVE and value == 0)
+            if not math.isfinite(value) or low or value > MAXIMA[name]:
                 bound = ">= 0" if name in NON_NEGATIVE else "> 0"
-                raise ValueError(f"{name} must be a finite number {bound}, got {value!r}")
+                raise ValueError(
+                    f"{name} must be a finite number {bound} and <= {MAXIMA[name]:g}, got {value!r}"
+                )
             object.__setattr__(self, name, float(value))
         if self.frame_skip < 1 or abs(self.frame_skip * self.timestep * self.control_frequency - 1.0) > 1e-6:
             raise ValueError(
@@ -68,8 +89,12 @@ class EnvConfig:
         for name in ("insertion_budget", "screw_budget"):
             value = getattr(self, name)
             # numpy integers count, booleans do not
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value <= 0:
-                raise ValueError(f"{name} must be a positive int, got {value!r}")
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, numbers.Integral)
+                or not 0 < value <= MAXIMA[name]
+            ):
+                raise ValueError(f"{name} must be a positive int <= {MAXIMA[name]}, got {value!r}")
             object.__setattr__(self, name, int(value))
         if self.fixture not in FIXTURES:
             raise ValueError(f"fixture must be one of {list(FIXTURES)}, got {self.fixture!r}")

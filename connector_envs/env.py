@@ -8,8 +8,8 @@ from :mod:`connector_envs.contract`.
 
 from __future__ import annotations
 
-import math
 import os
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, ClassVar, NamedTuple
 
@@ -475,9 +475,7 @@ class AssemblyEnv(gym.Env):
 
     def set_perturbation(self, value: float) -> None:
         """Change the hidden perturbation bound (m) from the next operation on (a training curriculum)."""
-        if not (math.isfinite(value) and value >= 0):
-            raise ValueError(f"perturbation must be a finite number >= 0, got {value!r}")
-        self.perturbation = float(value)
+        self.perturbation = replace(self.config, perturbation=value).perturbation  # the config's checks
 
     def outcome(self) -> Outcome:
         """Where the current operation stands, from the ground truth: fastened, errors, success."""

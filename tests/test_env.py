@@ -383,6 +383,25 @@ def test_bad_arguments_name_the_valid_choices():
         AssemblyEnv("plane", control_frequency=33.0)
 
 
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [("perturbation", 1e300), ("distance_weight", 1e300), ("sensor_noise", 1e9), ("perturbation", "3 mm"),
+     ("insertion_budget", 10**12), ("start_height", True)],
+)  # fmt: skip
+def test_huge_or_non_numeric_arguments_are_refused(name, value):
+    with pytest.raises(ValueError, match=name):
+        AssemblyEnv("plane", operation=1, **{name: value})
+
+
+def test_a_curriculum_cannot_set_an_absurd_perturbation():
+    env = AssemblyEnv("plane", operation=1)
+    with pytest.raises(ValueError, match=r"perturbation must be a finite number >= 0 and <= 0.05"):
+        env.set_perturbation(1e300)
+    env.set_perturbation(0.005)  # positive control
+    _, info = env.reset(seed=0)
+    assert env.perturbation == 0.005 and np.abs(info["hidden_offset"]).max() <= 0.005
+
+
 def test_nan_action_raises():
     env = AssemblyEnv("plane", operation=0)
     env.reset(seed=0)
