@@ -148,7 +148,11 @@ def test_the_store_counts_each_trial_once_and_survives_bad_lines(tmp_path):
     assert aggregate(records)["trials"] == 3
     from connector_envs.benchmark.store import repair
 
-    assert sorted(r.seed for r in repair(path)) == [0, 3, 4]
+    with pytest.warns(UserWarning, match="4 lines are not trial records") as caught:
+        assert sorted(r.seed for r in repair(path)) == [0, 3, 4]
+    said = str(caught[0].message)  # each named with its line and why (its trial runs again)
+    assert "line 3: field 'success' is 'yes', not a bool" in said and "line 4: field 'steps'" in said
+    assert "line 6: not JSON" in said
     text = path.read_text()  # the torn and non-UTF-8 lines are gone, the unknown field is not
     assert "a newer version" in text and "not utf-8" not in text and text.endswith("\n")
 

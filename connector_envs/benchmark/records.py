@@ -54,23 +54,28 @@ _FIELD_TYPES: dict[str, tuple[type, ...]] = {
 def parse_record(line: str) -> TrialRecord | None:
     """One JSON line as a record, or None when it is not a complete record with well-typed fields. Fields
     the record does not know are ignored (a newer writer's), not a reason to drop it."""
+    return check_record(line)[0]
+
+
+def check_record(line: str) -> tuple[TrialRecord | None, str]:
+    """:func:`parse_record` and, when there is no record, why (for the warning that names the line)."""
     try:
         data = json.loads(line)
     except json.JSONDecodeError:
-        return None
+        return None, "not JSON (cut short, or not UTF-8)"
     if not isinstance(data, dict):
-        return None
+        return None, f"a JSON {type(data).__name__}, not a record"
     values = {}
     for name, types in _FIELD_TYPES.items():
         if name not in data:
             if name in ("sim_fault", "model_sha", "sim_version"):  # written before these were recorded
                 continue
-            return None
+            return None, f"no field {name!r}"
         value = data[name]
         if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
-            return None
+            return None, f"field {name!r} is {value!r}, not a {' or '.join(t.__name__ for t in types)}"
         values[name] = value
-    return TrialRecord(**values)
+    return TrialRecord(**values), ""
 
 
 def read_lines(path: Path) -> list[str]:
@@ -93,11 +98,14 @@ def load_records(path: Path) -> list[TrialRecord]:
     return parse_records(read_lines(path)) if path.exists() else []
 
 
-def parse_records(lines: list[str]) -> list[TrialRecord]:
-    """The valid records among JSON lines, the first of each (trial, perturbation, model)."""
+def parse_records(lines: list[str], problems: list[str] | None = None) -> list[TrialRecord]:
+    """The valid records among JSON lines, the first of each (trial, perturbation, model, simulation);
+    ``problems`` (when given) collects ``line N: why`` for each line that is no record."""
     out, seen = [], set()
-    for line in lines:
-        record = parse_record(line)
+    for n, line in enumerate(lines, 1):
+        record, why = check_record(line)
+        if record is None and problems is not None:
+            problems.append(f"line {n}: {why}")
         version = (record.key, record.perturbation, record.model_sha, record.sim_version) if record else None
         if record is None or version in seen:
             continue

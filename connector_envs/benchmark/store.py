@@ -4,6 +4,7 @@ from other runs."""
 from __future__ import annotations
 
 import json
+import warnings
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict
@@ -20,6 +21,13 @@ def repair(path: Path) -> list[TrialRecord]:
     if not path.exists():
         return []
     lines = read_lines(path)
+    problems: list[str] = []
+    records = parse_records(lines, problems)
+    if problems:  # say which lines do not count, and why (their trials run again)
+        shown = "; ".join(problems[:5]) + (f"; and {len(problems) - 5} more" if len(problems) > 5 else "")
+        warnings.warn(
+            f"{path}: {len(problems)} lines are not trial records and do not count: {shown}", stacklevel=2
+        )
     kept = [ln for ln in lines if _is_object(ln)]
     if len(kept) != len(lines):
         tmp = path.with_suffix(".tmp")
@@ -28,7 +36,7 @@ def repair(path: Path) -> list[TrialRecord]:
     elif path.stat().st_size and not path.read_bytes().endswith(b"\n"):
         with path.open("a") as f:
             f.write("\n")
-    return parse_records(kept)
+    return records
 
 
 def _is_object(line: str) -> bool:
