@@ -42,6 +42,7 @@ def run(out: Path, trials: int, workers: int, report_only: bool) -> dict[int, di
             perturbation=mm / 1000,
             workers=workers,
             report_only=report_only,
+            isolate=False,  # our own strategies: in-process is exact (tested) and spares the pipe
         )
     return boards
 

@@ -64,8 +64,8 @@ def paired_markdown(comparisons: Iterable[PairedComparison]) -> str:
         "|---|---|---|---|---|---|---|---|",
     ]
     for c in comparisons:
+        p = f"{c.p_value:.3g}" if c.p_value > 0 else "< 1e-300"  # below float's range
         lines.append(
-            f"| {c.a} | {c.b} | {c.pairs} | {c.a_successes} | {c.b_successes} | {c.only_a} | {c.only_b} "
-            f"| {c.p_value:.3g} |"
+            f"| {c.a} | {c.b} | {c.pairs} | {c.a_successes} | {c.b_successes} | {c.only_a} | {c.only_b} | {p} |"
         )
     return "\n".join(lines) + "\n"
