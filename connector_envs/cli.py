@@ -113,10 +113,19 @@ def _print_against_reference(board: dict, reference: Path, out: Path) -> None:
     if not path.is_file():
         raise FileNotFoundError(f"no leaderboard.json in {reference}: run or check out the reference first")
     ref = json.loads(path.read_text())
-    per_op = ref.get("settings", {}).get("trials", "?")
+    mine, theirs = board.get("settings", {}), ref.get("settings", {})
+    same_seeds = mine.get("seed") == theirs.get("seed") and mine.get("perturbation") == theirs.get(
+        "perturbation"
+    )
+    how = (
+        f"this run's trials are its first {mine.get('trials')} per operation (the same hidden offsets), so "
+        "the difference is the sampling error of that many offsets"
+        if same_seeds
+        else "the same operations, other hidden offsets"
+    )
     text = (
-        f"Against {reference} ({ref['trials']} trials, {per_op} per operation and strategy): the same "
-        "operations, other hidden offsets.\n\n" + reference_markdown(board, ref, "reference")
+        f"Against {reference} ({ref['trials']} trials, {theirs.get('trials', '?')} per operation and "
+        f"strategy): {how}.\n\n" + reference_markdown(board, ref, "reference")
     )
     (out / "against_reference.md").write_text(text)
     print(text)

@@ -61,3 +61,30 @@ def test_a_run_is_held_against_a_reference_rate_by_rate_and_in_order():
     assert "| random | Plane | 0.100 [0.05, 0.20] | 0.120 | -0.020 | yes |" in text
     assert "| Plane | random < grid < hybrid | random < grid < hybrid |" in text
     assert ranking({"a": 0.5, "b": 0.5, "c": 0.1}) == "c < a = b"
+
+
+def test_the_leaderboard_command_holds_a_run_against_a_reference(tmp_path, capsys):
+    from connector_envs.benchmark import run_leaderboard
+    from connector_envs.cli import main
+
+    kw = {"tasks": ["lego_figure"], "strategies": ["grid", "random"], "trials": 1, "operations": [4]}
+    run_leaderboard(tmp_path / "a", progress=False, **kw)
+    assert (
+        main(
+            ["leaderboard", "--report-only", "--out", str(tmp_path / "a"), "--reference", str(tmp_path / "a")]
+        )
+        == 0
+    )
+    text = (tmp_path / "a" / "against_reference.md").read_text()
+    assert "the same hidden offsets" in text and "| grid | LEGO Figure |" in text and "+0.000 | yes |" in text
+    assert "| LEGO Figure |" in capsys.readouterr().out
+    missing = [
+        "leaderboard",
+        "--report-only",
+        "--out",
+        str(tmp_path / "a"),
+        "--reference",
+        str(tmp_path / "none"),
+    ]
+    assert main(missing) == 2
+    assert "no leaderboard.json" in capsys.readouterr().err
