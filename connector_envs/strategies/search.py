@@ -191,6 +191,13 @@ class _Base:
         SERVO_STIFFNESS * PRESS, which a lift undoes in one step."""
         return self._servo_to_z(_height(obs) - PRESS)
 
+    def act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> np.ndarray:
+        """An engaged screw is turned home; otherwise the strategy's own :meth:`_decide`."""
+        return self._commit(self._screw() if screw_engaged(obs) else self._decide(obs), obs)
+
+    def _decide(self, obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
     def _screw(self) -> np.ndarray:
         return screw_turn(self.pitch)
 
@@ -201,10 +208,13 @@ class _Base:
 
     def _stalled(self, obs: np.ndarray) -> bool:
         """Pushing down, barely moving, and the wrist feels the push: in contact."""
+        return self._stopped(obs) and abs(float(obs[OBS.force][2])) > CONTACT_FORCE
+
+    def _stopped(self, obs: np.ndarray) -> bool:
+        """Moved down less than STALL since the last call (the first call after ``last_z = inf``: no)."""
         z = _height(obs)
-        moved = self.last_z - z
-        self.last_z = z
-        return moved < STALL and abs(float(obs[OBS.force][2])) > CONTACT_FORCE
+        moved, self.last_z = self.last_z - z, z
+        return moved < STALL
 
     def _touch(self, z: float) -> bool:
         """A contact at believed height ``z``: the surface is the highest contact seen within the window
@@ -213,6 +223,13 @@ class _Base:
             return False
         self.surface = z if self.surface is None else max(self.surface, z)
         return True
+
+    def _hover_z(self, unknown: float = 0.0) -> float:
+        """Above the surface; before the surface is known, above the highest the mouth can be (without a
+        perturbation bound: above ``unknown``)."""
+        if self.surface is not None:
+            return self.surface + HOVER
+        return (self.depth + self.window if np.isfinite(self.window) else unknown) + HOVER
 
     def _in_window(self, z: float) -> bool:
         """Whether believed height ``z`` is one at which the held attachment can meet the hole's mouth."""
@@ -248,9 +265,7 @@ class RandomSearch(_Base):
         self.best = float(np.linalg.norm(obs[OBS.believed_error]))
         self.pressing = False
 
-    def act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> np.ndarray:
-        if screw_engaged(obs):
-            return self._commit(self._screw(), obs)
+    def _decide(self, obs: np.ndarray) -> np.ndarray:
         a = np.zeros(ACTION_SIZE)
         d = float(np.linalg.norm(obs[OBS.believed_error]))
         if not self.pressing:
@@ -262,7 +277,7 @@ class RandomSearch(_Base):
         else:
             a[:2] = self._toward(obs, self.rng.normal(0.0, RANDOM_SPREAD, 2))
             a[2] = -PUSH
-        return self._commit(a, obs)
+        return a
 
 
 class GridSearch(_Base):
@@ -299,15 +314,6 @@ class GridSearch(_Base):
             return self._next_point()
         self.retries += 1
         self.phase, self.timer, self.best_distance = "lift", 0, np.inf
-
-    def _hover_z(self) -> float:
-        """Above the surface; before the surface is known, above the highest the mouth can be."""
-        if self.surface is not None:
-            return self.surface + HOVER
-        return (self.depth + self.window if np.isfinite(self.window) else 0.0) + HOVER
-
-    def act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> np.ndarray:
-        return self._commit(self._screw() if screw_engaged(obs) else self._decide(obs), obs)
 
     def _decide(self, obs: np.ndarray) -> np.ndarray:
         a = np.zeros(ACTION_SIZE)
@@ -362,9 +368,7 @@ class GridSearch(_Base):
 
     def contact(self, obs: np.ndarray) -> bool:
         """The descent has met something: position only (no force sensor), it stopped moving."""
-        z = _height(obs)
-        moved, self.last_z = self.last_z - z, z
-        return moved < STALL
+        return self._stopped(obs)
 
     def jam_patience(self, obs: np.ndarray) -> int:
         """Steps to spend on a jam: more on one that went partly in (on a chamfer)."""
@@ -440,9 +444,6 @@ class SpiralSearch(_Base):
         if self.spacing * self.theta / (2 * np.pi) > SPIRAL_RADIUS:
             self.theta = 0.0
 
-    def act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> np.ndarray:
-        return self._commit(self._screw() if screw_engaged(obs) else self._decide(obs), obs)
-
     def _hold(self, obs: np.ndarray) -> np.ndarray:
         """Lateral action while probing: against the lateral force, else stay where it is."""
         step = force_correction(obs)
@@ -483,12 +484,9 @@ class SpiralSearch(_Base):
                 self.phase = "climb"  # back onto the surface, and the spiral goes on
         if self.phase == "climb":
             a[:2] = 0.0
-            if self.surface is not None:
-                top = self.surface
-            else:
-                top = self.depth + self.window if np.isfinite(self.window) else z
-            a[2] = self._servo_to_z(top + HOVER)
-            if z > top + 0.5 * HOVER:
+            hover = self._hover_z(unknown=z)
+            a[2] = self._servo_to_z(hover)
+            if z > hover - 0.5 * HOVER:
                 self.phase, self.last_z = "descend", np.inf
                 for _ in range(HOP):
                     self._advance()
