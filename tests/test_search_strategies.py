@@ -89,14 +89,18 @@ def _moving(strategy: GridSearch, steps: int, xy) -> list[int]:
     return seen
 
 
-def test_a_move_that_stops_getting_closer_is_abandoned():
+def test_a_move_that_stops_getting_closer_ends_in_an_attempt_where_it_stands():
+    # Caught on a neighbour (a leg beside the one being placed), the hole is often right below: the
+    # point beyond it is what the neighbour blocks.
     s = GridSearch(seed=0)
     s.reset(obs_at((0, 0, 0.02)), INFO)
     s.surface, s.phase, s.i = 0.01, "move", 1
     s.target = s.points[1].copy()
     far = s.target + 0.002  # caught 2.8 mm from its point: no progress
-    seen = _moving(s, search.GUARD_STEPS + 2, far)
-    assert seen[-1] != 1  # it moved on to another point
+    seen = _moving(s, search.GUARD_STEPS + 1, far)  # (its first step sets the distance to beat)
+    assert s.phase == "descend" and seen[-1] == 1  # down where it stands, still for this point
+    a = s.act(obs_at((*far, s._hover_z())), INFO)
+    assert a[2] < 0 and np.allclose(a[:2], 0)  # straight down, not pushing on toward the point
     # positive control: a part that keeps coming closer keeps its point
     s.reset(obs_at((0, 0, 0.02)), INFO)
     s.surface, s.phase, s.i = 0.01, "move", 1
@@ -129,6 +133,60 @@ def test_a_contact_where_the_mouth_cannot_be_is_not_the_surface():
     assert s.surface == pytest.approx(depth + 0.001, abs=1e-6) and s.phase == "jammed" and s.i == 0
 
 
+def test_a_neighbour_met_above_the_mouths_heights_is_cleared_before_the_next_move():
+    depth, bound = INFO["insertion_depth"], INFO["perturbation"]
+    on_top = depth + bound + 0.008  # resting on a neighbour 8 mm above the highest the mouth can be
+    s = GridSearch(seed=0)
+    s.reset(obs_at((0, 0, 0.03)), INFO)
+    s.target = s.points[0].copy()
+    _descend_onto(s, on_top)
+    assert s.phase == "lift" and s.move_z >= on_top + search.HOVER - 1e-6  # (float32 observations)
+    s.cmd = np.array([0.001, 0.0, on_top - 0.003])  # the servo presses down and sideways into it
+    a = s.act(obs_at((0, 0, on_top), (3, 0, -10)), INFO)
+    assert a[2] > 0 and np.allclose(s.cmd[:2], 0, atol=1e-9)  # up, the sideways press released
+    for _ in range(3):  # then over to the next point, at the height clear of the neighbour
+        s.act(obs_at((0, 0, s.move_z), (0, 0, 0)), INFO)
+    assert s.phase == "move" and s.cmd[2] >= on_top + search.HOVER - 1e-6
+    np.testing.assert_allclose(s.cmd[:2], s.target, atol=1e-6)
+    # positive control: after a contact on the surface the moves are at the surface's hover height
+    s = GridSearch(seed=0)
+    s.reset(obs_at((0, 0, 0.03)), INFO)
+    s.target = s.points[0].copy()
+    _descend_onto(s, depth)
+    s.phase, s.timer = "jammed", 99
+    s.act(obs_at((*s.target, depth), (0, 0, -10)), INFO)
+    assert s.phase == "lift" and s.move_z == pytest.approx(depth + search.HOVER)
+
+
+def _pressed_in(strategy: GridSearch, sunk: float, steps: int) -> None:
+    """Hold the part ``sunk`` below the surface, pushing, with a lateral force on the wrist."""
+    for _ in range(steps):
+        strategy.act(obs_at((*strategy.target, strategy.surface - sunk), (2, 0, -10)), INFO)
+
+
+def test_bottoming_out_without_being_fastened_is_beside_the_stud_not_in_the_hole():
+    depth = INFO["insertion_depth"]
+    for cls in (GridSearch, ForcePositionHybrid):
+        s = cls(seed=0)
+        s.reset(obs_at((0, 0, 0.03)), INFO)
+        s.surface, s.phase, s.timer, s.best_sunk, s.i = depth, "jammed", 0, 0.0, 2
+        s.target = s.points[2].copy()
+        actions = []
+        for _ in range(search.BOTTOMED_STEPS):  # sunk its whole depth: a real insertion would seat now
+            actions.append(s.act(obs_at((*s.target, 0.0001), (2, 0, -10)), INFO))
+            if s.phase != "inserted":
+                break
+        assert all(np.allclose(a[:2], 0) for a in actions)  # held still so that it can seat
+        assert s.phase == "lift" and s.i == 3 and s.retries == 0  # not fastened: the next point
+        # positive control: one wedged half way in is corrected and pulled out for another try there
+        s = cls(seed=0)
+        s.reset(obs_at((0, 0, 0.03)), INFO)
+        s.surface, s.phase, s.timer, s.best_sunk, s.i = depth, "jammed", 0, 0.0, 2
+        s.target = s.points[2].copy()
+        _pressed_in(s, 0.5 * depth + 0.001, search.STUCK_STEPS + 1)
+        assert s.phase == "lift" and s.i == 2 and s.retries == 1
+
+
 def test_sinking_deeper_than_the_connector_is_sliding_off_not_an_insertion():
     depth = INFO["insertion_depth"]
     s = GridSearch(seed=0)
@@ -152,8 +210,16 @@ def test_the_catalogue_sizes_are_public_and_never_depend_on_the_hidden_offset():
     assert sizes == {(0.0032, 0.003, 0.003)}  # the hand's pin in the graph, the protocol's bound
 
 
-def test_scripted_records_carry_their_version():
-    assert model_fingerprint("grid") == f"scripted-{search.VERSION}"
+def test_scripted_records_carry_their_own_strategys_version():
+    assert model_fingerprint("grid") == f"scripted-{search.GridSearch.version}"
+    assert model_fingerprint("hybrid") == model_fingerprint("grid")  # the Hybrid is a Grid Search
+    # A change of one strategy leaves the others' records valid: Random and Spiral are still version 2.
+    assert (
+        model_fingerprint("random")
+        == model_fingerprint("spiral")
+        == "scripted-2"
+        != model_fingerprint("grid")
+    )
     assert model_fingerprint("py:my.module:Mine") == ""
 
 

@@ -132,14 +132,14 @@ def is_current(record: TrialRecord, fingerprints: dict[str, str] | None = None) 
 
 def model_fingerprint(strategy: str) -> str:
     """Which version of a strategy made a record: for ``policy:PATH`` the first 16 hex digits of the sha256
-    of its saved model (``""`` for a missing file), for a scripted strategy ``scripted-N`` with N the
-    scripted strategies' :data:`~connector_envs.strategies.search.VERSION`, ``""`` for your own
+    of its saved model (``""`` for a missing file), for a scripted strategy ``scripted-N`` with N its
+    class's ``version`` (:mod:`~connector_envs.strategies.search`), ``""`` for your own
     ``py:`` class. A retrained model at the same path, or a changed scripted strategy, gets a new one, so
     the old records are not taken for its own (they are rerun, and kept in the file)."""
-    from ..strategies.search import STRATEGIES, VERSION
+    from ..strategies.search import STRATEGIES
 
     if strategy in STRATEGIES:
-        return f"scripted-{VERSION}"
+        return f"scripted-{STRATEGIES[strategy].version}"
     if not strategy.startswith("policy:"):
         return ""
     path = Path(strategy.removeprefix("policy:"))

@@ -24,10 +24,12 @@ import numpy as np
 from ..contract import ACTION_SIZE, MAX_TILT, MAX_TRANSLATION, OBS, screw_engaged
 from .base import screw_turn
 
-#: The scripted strategies' version, in every record they make (``model_sha``): bump it with any change
-#: of their behaviour, so that a resumed or reused leaderboard reruns their trials instead of counting
-#: another version's. 1: the previous release's; 2: sized grid centre out, guards, paper Random, spiral.
-VERSION = 2
+#: Each scripted strategy's version (its class's ``version``), in every record it makes (``model_sha``):
+#: bump a class's with any change of its behaviour, so that a resumed or reused leaderboard reruns that
+#: strategy's trials instead of counting another version's (the others' records stay valid).
+#: 1: the first release's; 2: sized grid centre out, guards, the paper's Random, the spiral;
+#: 3 (Grid, Hybrid): a bottomed-out socket beside a stud is no insertion, a move caught on a neighbour
+#: ends in an attempt where it stands, lifts clear of a neighbour met above the mouth's heights.
 
 #: Hover height above the surface while moving between attempts (m).
 HOVER = 0.0008
@@ -76,6 +78,12 @@ PROGRESS = 0.05e-3
 GUARD_STEPS = 3
 STUCK_STEPS = 12
 RETRIES = 1
+#: Sunk to within BOTTOMED (m) of the insertion depth: held still (no correction) so that a real
+#: insertion can seat (the env fastens a part that rests in place for a few steps); not fastened after
+#: BOTTOMED_STEPS, it bottomed out beside the peg or hole (a socket slid down beside a stud reaches the
+#: same depth as one over it), not in it: the next point, no retry.
+BOTTOMED = 0.3e-3
+BOTTOMED_STEPS = 6
 #: Hybrid: lateral force that starts a force-guided correction (N), the virtual stiffness that turns it
 #: into a step (N/m) and the largest step (m).
 LATERAL_FORCE = 1.0
@@ -138,6 +146,7 @@ def _height(obs: np.ndarray) -> float:
 
 class _Base:
     name = "base"
+    version = 2
 
     def __init__(self, seed: int = 0):
         self.rng = np.random.default_rng(seed)
@@ -291,6 +300,7 @@ class GridSearch(_Base):
     connector's insertion depth (it slid off an edge) is abandoned."""
 
     name = "grid"
+    version = 3
 
     def reset(self, obs: np.ndarray, info: Mapping[str, Any]) -> None:
         super().reset(obs, info)
@@ -302,11 +312,14 @@ class GridSearch(_Base):
         self.best_sunk = 0.0
         self.best_distance = np.inf
         self.retries = 0
+        self.move_z: float | None = None  # height of the moves; None: the start height
 
-    def _next_point(self) -> None:
+    def _next_point(self, above: float = -np.inf) -> None:
+        """Lift (clear of a neighbour met at believed height ``above``) and go to the next point."""
         self.i = (self.i + 1) % len(self.points)
         self.target = self.points[self.i].copy()
         self.phase, self.timer, self.best_distance, self.retries = "lift", 0, np.inf, 0
+        self.move_z = max(self._hover_z(), above + HOVER)
 
     def _retry(self) -> None:
         """Stuck part way in (wedged): pull out and try the same point again, RETRIES times."""
@@ -314,31 +327,34 @@ class GridSearch(_Base):
             return self._next_point()
         self.retries += 1
         self.phase, self.timer, self.best_distance = "lift", 0, np.inf
+        self.move_z = self._hover_z()
 
     def _decide(self, obs: np.ndarray) -> np.ndarray:
         a = np.zeros(ACTION_SIZE)
         sunk, z = self._sunk(obs), _height(obs)
         descending_in = self.phase == "descend" and self._in_window(z)
         if (self.phase == "jammed" or descending_in) and self._went_in(sunk):
-            self.phase, self.timer, self.best_sunk = "inserted", 0, sunk
+            self.phase, self.timer, self.best_sunk, self.bottomed = "inserted", 0, sunk, 0
         if self.phase == "inserted":  # in: push home, correcting laterally as a jam would
             a[2] = self._press(obs)
             self.timer += 1
             if sunk > self.best_sunk + STALL:
                 self.best_sunk, self.timer = sunk, 0
+            if self._bottom(sunk):
+                self.bottomed += 1
             elif self.timer > 1:
                 a[:2] = self.correction(obs)
-            if self._slid_off(sunk):
+            if self._slid_off(sunk) or self.bottomed >= BOTTOMED_STEPS:
                 self._next_point()
             elif self.timer >= STUCK_STEPS:
                 self._retry()
             return a
-        if self.phase == "lift":  # straight up to hover height, then over the next point
-            a[2] = self._servo_to_z(self._hover_z())
-            if z > self._hover_z() - 0.5 * HOVER:
+        hover = self.cmd[2] if self.move_z is None else self.move_z
+        if self.phase == "lift":  # straight up to hover height (no lateral push: free of a neighbour)
+            a[:2], a[2] = self._servo_to_xy(obs[OBS.believed_error][:2]), self._servo_to_z(hover)
+            if z > hover - 0.5 * HOVER:
                 self.phase = "move"
         if self.phase == "move":  # at hover height (before the first contact: at the start height)
-            hover = self._hover_z() if self.surface is not None else self.cmd[2]
             a[:2], a[2] = self._servo_to_xy(self.target), self._servo_to_z(hover)
             distance = float(np.linalg.norm(obs[OBS.believed_error][:2] - self.target))
             if distance < self.best_distance - PROGRESS:
@@ -347,15 +363,15 @@ class GridSearch(_Base):
                 self.timer += 1
             if distance < ARRIVED and z >= hover - ARRIVED:
                 self.phase, self.last_z = "descend", np.inf  # judged from its first step down
-            elif self.timer >= GUARD_STEPS:  # caught: try the next point instead
-                self._next_point()
+            elif self.timer >= GUARD_STEPS:  # caught on a neighbour: an attempt where it stands
+                self.phase, self.last_z = "descend", np.inf
         elif self.phase == "descend":  # laterally compliant: a chamfer may centre it
             a[2] = -DESCEND
             if self.contact(obs):
                 if self._touch(z):
                     self.phase, self.timer, self.best_sunk = "jammed", 0, self._sunk(obs)
                 else:  # on a neighbour, or beside the part: nothing to insert here
-                    self._next_point()
+                    self._next_point(above=z)
         elif self.phase == "jammed":
             a[2] = self._press(obs)
             a[:2] = self.correction(obs)
@@ -365,6 +381,10 @@ class GridSearch(_Base):
             if self.timer >= self.jam_patience(obs):
                 self._next_point()
         return a
+
+    def _bottom(self, sunk: float) -> bool:
+        """Sunk about the insertion depth: where a real insertion seats."""
+        return bool(self.depth) and sunk > self.depth - BOTTOMED
 
     def contact(self, obs: np.ndarray) -> bool:
         """The descent has met something: position only (no force sensor), it stopped moving."""
