@@ -302,22 +302,23 @@ def test_a_leaderboard_folder_remembers_its_settings(tmp_path, capsys):
 
 
 def test_records_of_another_simulation_or_strategy_version_are_rerun_not_counted(tmp_path):
-    from connector_envs.benchmark.records import SIMULATION_VERSION
+    from connector_envs.benchmark.records import SIMULATION_VERSION, model_fingerprint
 
+    current = model_fingerprint("grid")
     kw = {"tasks": ["lego_figure"], "strategies": ["grid"], "trials": 2, "operations": [4], "progress": False}
     run_leaderboard(tmp_path, **kw)
     path = tmp_path / "trials.jsonl"
     fresh = [json.loads(line) for line in path.read_text().splitlines()]
-    assert all(r["sim_version"] == SIMULATION_VERSION and r["model_sha"] == "scripted-2" for r in fresh)
+    assert all(r["sim_version"] == SIMULATION_VERSION and r["model_sha"] == current for r in fresh)
     stale = [
         {**fresh[0], "sim_version": SIMULATION_VERSION - 1, "success": not fresh[0]["success"]},
-        {**fresh[1], "model_sha": "", "success": not fresh[1]["success"]},  # the previous release's strategy
+        {**fresh[1], "model_sha": "scripted-2", "success": not fresh[1]["success"]},  # Grid's version 2
     ]
     path.write_text("".join(json.dumps(r) + "\n" for r in stale))
     board = run_leaderboard(tmp_path, **kw)  # both rerun: the stale outcomes are not counted
     assert board["trials"] == 2
     counted = [
-        r for r in load_records(path) if r.sim_version == SIMULATION_VERSION and r.model_sha == "scripted-2"
+        r for r in load_records(path) if r.sim_version == SIMULATION_VERSION and r.model_sha == current
     ]
     assert sorted((r.seed, r.success) for r in counted) == sorted((r["seed"], r["success"]) for r in fresh)
     assert len(load_records(path)) == 4  # the stale lines are kept, not counted
