@@ -13,20 +13,53 @@ from .graph import GraphError, load_graph
 from .strategies.policy_files import UnsafePolicyFile
 
 
+def _graph_path(value: str) -> Path:
+    """A graph JSON from a shipped task's name or Gymnasium id, a task folder, or a path."""
+    from .registry import ENV_IDS, TASKS
+    from .resources import graphs_dir
+
+    name = ENV_IDS.get(value, value)
+    if name in TASKS:
+        return graphs_dir() / f"{name}.json"
+    path = Path(value)
+    if path.is_dir() and (path / "graph.json").is_file():
+        return path / "graph.json"
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"no graph at {value!r}: give a task ({', '.join(TASKS)}), a Gymnasium id, a task folder or a "
+            "graph JSON"
+        )
+    return path
+
+
+def _task_name(value: str) -> str:
+    """A shipped task from its name or Gymnasium id; a task folder as it is."""
+    from .registry import ENV_IDS, TASKS
+
+    name = ENV_IDS.get(value, value)
+    if name in TASKS or Path(name).is_dir():
+        return name
+    raise KeyError(
+        f"unknown task {value!r}; valid: {', '.join(TASKS)}, their Gymnasium ids ({', '.join(ENV_IDS)}) "
+        "or a task folder"
+    )
+
+
 def _graph_cmd(args: argparse.Namespace) -> int:
-    graph = load_graph(args.graph)
+    path = _graph_path(args.graph)
+    graph = load_graph(path)
     if args.action == "validate":
-        print(f"{args.graph}: valid ({len(graph.parts)} parts, {len(graph.operations())} operations)")
+        print(f"{path}: valid ({len(graph.parts)} parts, {len(graph.operations())} operations)")
     elif args.action == "ops":
         from .plotting import describe
 
-        for op in graph.operations():
-            deps = ",".join(str(d + 1) for d in op.depends_on) or "-"
+        for op in graph.operations():  # numbered from 0, as --operation and every table
+            deps = ",".join(str(d) for d in op.depends_on) or "-"
             print(f"{describe(op):60s} after {deps}")
     else:
         from .plotting import draw_graph
 
-        out = Path(args.out or Path(args.graph).with_suffix(".png").name)
+        out = Path(args.out or path.with_suffix(".png").name)
         out.parent.mkdir(parents=True, exist_ok=True)
         draw_graph(graph, out)
         print(f"wrote {out}")
@@ -35,14 +68,23 @@ def _graph_cmd(args: argparse.Namespace) -> int:
 
 def _build_assets_cmd(args: argparse.Namespace) -> int:
     from .build_assets import build_all, check
+    from .resources import in_checkout
 
     if args.check:
         diffs = check(args.tasks)
         for name, files in diffs.items():
             print(f"{name}: {'reproduced' if not files else 'DIFFERS: ' + ', '.join(files)}")
         return 0 if not any(diffs.values()) else 1
-    for name in build_all(args.tasks):
-        print(f"wrote assets/{name} and graphs/{name}.json")
+    if args.out is None and not in_checkout():
+        raise ValueError(
+            "this is an installed package: its shipped assets are not rebuilt in place. Pass --out DIR "
+            "(writes DIR/assets/<task>/ and DIR/graphs/<task>.json)"
+        )
+    out = Path(args.out) if args.out else None
+    assets, graphs = (out / "assets", out / "graphs") if out else (None, None)
+    for name in build_all(args.tasks, assets, graphs):
+        where = out or Path(".")
+        print(f"wrote {where / 'assets' / name} and {where / 'graphs' / (name + '.json')}")
     return 0
 
 
@@ -77,14 +119,30 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     from .benchmark import markdown, run_leaderboard
     from .benchmark.leaderboard import settings_for
 
+    out = Path(args.out)
     chosen = settings_for(
-        Path(args.out),
-        tasks=args.tasks,
+        out,
+        tasks=[_task_name(t) for t in args.tasks] if args.tasks else None,
         strategies=args.strategies,
         trials=args.trials,
         perturbation=args.perturbation,
         seed=args.seed,
     )
+    if not args.report_only:
+        n = _planned_trials(chosen["tasks"], chosen["strategies"], chosen["trials"])
+        minutes = n * SECONDS_PER_TRIAL / max(args.workers, 1) / 60
+        print(
+            f"plan: tasks {', '.join(chosen['tasks'])}; strategies {', '.join(chosen['strategies'])}; "
+            f"{chosen['trials']} per operation = {n} trials, about {minutes:.0f} min on {args.workers} "
+            f"workers (trials already in {out} are not run again)"
+        )
+        if args.trials is None and not (out / "settings.json").is_file():
+            print(
+                "error: give --trials: --trials 100 is the paper's protocol (the run above), --trials 5 a "
+                "quick table (what `make run` does)",
+                file=sys.stderr,
+            )
+            return 2
     board = run_leaderboard(
         Path(args.out),
         workers=args.workers,
@@ -100,6 +158,17 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     if args.reference:
         _print_against_reference(board, Path(args.reference), Path(args.out))
     return 0
+
+
+#: Seconds of one trial per worker, on average over the protocol's operations (the full protocol on 2
+#: cores: 21 200 trials in 73 min); for the plan's estimate only.
+SECONDS_PER_TRIAL = 0.41
+
+
+def _planned_trials(tasks: Sequence[str], strategies: Sequence[str], trials: int) -> int:
+    from .task import load_task
+
+    return sum(len(load_task(t).graph.operations()) for t in tasks) * len(strategies) * trials
 
 
 def _print_against_reference(board: dict, reference: Path, out: Path) -> None:
@@ -168,15 +237,44 @@ def _select_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def _policy_run(policy: Path) -> tuple[Path | None, dict]:
+    """The training run a saved model belongs to (the folder with its ``config.yml``: the model's or the
+    one above it, for checkpoints) and that config; (None, {}) when there is none."""
+    import yaml
+
+    for folder in (policy.parent, policy.parent.parent):
+        config = folder / "config.yml"
+        if config.is_file():
+            return folder, yaml.safe_load(config.read_text()) or {}
+    return None, {}
+
+
 def _evaluate_cmd(args: argparse.Namespace) -> int:
     from .benchmark import markdown, run_leaderboard
-    from .registry import ENV_IDS
+    from .registry import TASK_INFO
 
-    if args.env not in ENV_IDS:
-        raise ValueError(f"unknown env {args.env!r}; valid: {', '.join(ENV_IDS)}")
-    task = ENV_IDS[args.env]
+    task = _task_name(args.env)
+    if task not in TASK_INFO:
+        raise ValueError(f"evaluate runs a shipped task; got {args.env!r}")
+    policy = Path(args.policy)
+    if not policy.is_file():
+        raise FileNotFoundError(f"no saved model at {policy}")
+    run, config = _policy_run(policy)
+    trained = (config.get("env"), config.get("operation"))
+    asked = (TASK_INFO[task].env_id, args.operation)
+    if run is None:
+        print(f"note: no config.yml beside {policy}: cannot check what it was trained on", file=sys.stderr)
+    elif trained != asked and not args.allow_mismatch:
+        raise ValueError(
+            f"{policy} was trained on {trained[0]} operation {trained[1]} ({run / 'config.yml'}), not "
+            f"{asked[0]} operation {asked[1]}; pass --allow-mismatch to run it there anyway"
+        )
+    name = (run.name if run is not None else policy.stem) + (
+        "" if policy.name == "model.zip" else f"-{policy.stem}"
+    )
+    out = Path(args.out) if args.out else Path("out/evaluate") / name / f"{task}-op{args.operation}"
     board = run_leaderboard(
-        Path(args.out),
+        out,
         tasks=[task],
         strategies=[f"policy:{args.policy}", *args.compare],
         trials=args.trials,
@@ -187,7 +285,9 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
     )
     print(markdown(board))
     if args.compare:
-        print(_paired_report(Path(args.out), f"policy:{args.policy}", args.compare, task, args.operation))
+        print(_paired_report(out, f"policy:{args.policy}", args.compare, task, args.operation))
+    written = "leaderboard.{json,csv,md,png}, trials.jsonl" + (", paired.{md,json}" if args.compare else "")
+    print(f"wrote {out}/ ({written})")
     return 0
 
 
@@ -234,9 +334,62 @@ def _render_manual_cmd(args: argparse.Namespace) -> int:
     from .extraction.steps import steps
     from .task import load_task
 
-    task = load_task(args.task)
+    task = load_task(_task_name(args.task))
     for path in render_manual(task, steps(task.graph), Path(args.out)):
         print(f"wrote {path}")
+    return 0
+
+
+def _scene_env(args: argparse.Namespace):
+    from .env import AssemblyEnv
+
+    env = AssemblyEnv(_task_name(args.task), operation=args.operation, perturbation=args.perturbation)
+    env.reset(seed=args.seed)
+    return env
+
+
+def _view_cmd(args: argparse.Namespace) -> int:
+    from .env import has_display
+
+    if not has_display():
+        raise ValueError(
+            "view opens MuJoCo's viewer window, and this machine has no display (DISPLAY / WAYLAND_DISPLAY "
+            "unset): `connector-envs export` writes the scene to open elsewhere with python -m mujoco.viewer"
+        )
+    from mujoco import viewer
+
+    env = _scene_env(args)
+    if args.strategy is None:  # the scene to explore: MuJoCo's physics, no connection mechanics
+        viewer.launch(env.model, env.data)
+        return 0
+    import time
+
+    from .strategies import HideGroundTruth
+    from .strategies.isolated import make_strategy
+
+    hidden = HideGroundTruth(env)
+    strategy = make_strategy(args.strategy, args.seed)
+    obs, info = hidden.reset(seed=args.seed)
+    strategy.reset(obs, info)
+    with viewer.launch_passive(env.model, env.data) as window:
+        done = False
+        while window.is_running() and not done:
+            obs, _, terminated, truncated, info = hidden.step(strategy.act(obs, info))
+            done = terminated or truncated
+            window.sync()
+            time.sleep(1.0 / env.metadata["render_fps"])
+        outcome = env.outcome()
+        print(f"{args.strategy}: {'success' if outcome.success else 'failure'} ({outcome})")
+        while window.is_running():
+            time.sleep(0.05)
+    return 0
+
+
+def _export_cmd(args: argparse.Namespace) -> int:
+    from .export import export_scene
+
+    path = export_scene(_scene_env(args), Path(args.out))
+    print(f"wrote {path} and {path.parent / 'meshes'}/; open it with: python -m mujoco.viewer --mjcf={path}")
     return 0
 
 
@@ -247,21 +400,46 @@ def _demo_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+class _HelpFormatter(argparse.HelpFormatter):
+    """Shows each option's default where it has one (not None, not a flag's False)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            "%(default)" in text
+            or default in (None, False, [], argparse.SUPPRESS)
+            or not action.option_strings
+        ):
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="connector-envs", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     g = sub.add_parser("graph", help="inspect an assembly graph JSON")
     g.add_argument(
         "action", choices=("show", "validate", "ops"), help="draw it, check it, or list its operations"
     )
-    g.add_argument("graph", help="path to a graph JSON")
+    g.add_argument("graph", help="a task (chair, ...), its Gymnasium id, a task folder or a graph JSON")
     g.add_argument("--out", help="image to write for 'show' (default: <graph name>.png)")
     g.set_defaults(func=_graph_cmd)
 
     b = sub.add_parser("build-assets", help="regenerate the shipped tasks' assets and graphs (deterministic)")
     b.add_argument("--tasks", nargs="+", help="subset of tasks (default: all)")
     b.add_argument("--check", action="store_true", help="rebuild in a temporary folder and compare hashes")
+    b.add_argument(
+        "--out",
+        help="write DIR/assets/<task>/ and DIR/graphs/ (default: the checkout's own; required installed)",
+    )
     b.set_defaults(func=_build_assets_cmd)
 
     r = sub.add_parser("render-tasks", help="assembled / exploded renders and graph drawings of the tasks")
@@ -283,11 +461,16 @@ def build_parser() -> argparse.ArgumentParser:
         help="random, grid, hybrid, spiral, policy:PATH/model.zip or py:module:Class (default: the four scripted)",
     )
     lb.add_argument(
-        "--trials", type=int, help="trials per operation and strategy (default: 100, the paper's)"
+        "--trials",
+        type=int,
+        help="trials per operation and strategy: 100 is the paper's protocol (hours), 5 a quick table; "
+        "required for a new --out (a resumed one remembers it)",
     )
     lb.add_argument("--perturbation", type=float, help="hidden offset bound, m (default: 0.003, the paper's)")
     lb.add_argument("--workers", type=int, default=default_workers(), help="parallel workers")
-    lb.add_argument("--backend", choices=("process", "thread", "ray"), default="process")
+    lb.add_argument(
+        "--backend", choices=("process", "thread", "ray"), default="process", help="how the workers run"
+    )
     lb.add_argument("--seed", type=int, help=f"first seed (default: {FIRST_LEADERBOARD_SEED})")
     lb.add_argument("--out", default="out/leaderboard", help="output folder (a rerun resumes it)")
     lb.add_argument(
@@ -332,8 +515,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     evp = sub.add_parser("evaluate", help="a trained policy under the leaderboard protocol")
     evp.add_argument("--policy", required=True, help="path to model.zip")
-    evp.add_argument("--env", required=True)
-    evp.add_argument("--operation", type=int, required=True)
+    evp.add_argument(
+        "--env", required=True, help="a task or its Gymnasium id, e.g. plane or Connector/Plane-v0"
+    )
+    evp.add_argument("--operation", type=int, required=True, help="operation number (from 0)")
+    evp.add_argument(
+        "--allow-mismatch",
+        action="store_true",
+        help="run a policy on another env or operation than its run's config.yml says it was trained on",
+    )
     evp.add_argument("--trials", type=int, default=100)
     evp.add_argument("--workers", type=int, default=1)
     evp.add_argument(
@@ -342,7 +532,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=["grid"],
         help="strategies to run beside it; each is compared with the policy trial by trial (exact McNemar)",
     )
-    evp.add_argument("--out", default="out/evaluate")
+    evp.add_argument("--out", help="output folder (default: out/evaluate/<run>/<task>-op<k>)")
     _add_reuse_argument(evp)
     evp.set_defaults(func=_evaluate_cmd)
 
@@ -365,9 +555,25 @@ def build_parser() -> argparse.ArgumentParser:
     ev.set_defaults(func=_extraction_eval_cmd)
 
     rm = sub.add_parser("render-manual", help="VLM inputs: labelled component renders and manual pages")
-    rm.add_argument("task", help=f"one of {', '.join(TASKS)}")
+    rm.add_argument("task", help=f"one of {', '.join(TASKS)} (or its Gymnasium id)")
     rm.add_argument("--out", required=True, help="output folder")
     rm.set_defaults(func=_render_manual_cmd)
+
+    for name, text in (
+        ("view", "MuJoCo's viewer on a task's scene as the env builds it (needs a display)"),
+        ("export", "a task's scene as a self-contained MJCF folder (scene.xml + meshes) for MuJoCo's tools"),
+    ):
+        sc = sub.add_parser(name, help=text)
+        sc.add_argument("task", help=f"{', '.join(TASKS)}, a Gymnasium id or a task folder")
+        sc.add_argument("--operation", type=int, help="one operation (from 0); default: the full task")
+        sc.add_argument("--seed", type=int, default=0, help="reset seed (the hidden offset)")
+        sc.add_argument("--perturbation", type=float, default=0.003, help="hidden offset bound, m")
+        if name == "view":
+            sc.add_argument("--strategy", help="watch a strategy (random, grid, hybrid, spiral) do it")
+            sc.set_defaults(func=_view_cmd)
+        else:
+            sc.add_argument("--out", required=True, help="output folder")
+            sc.set_defaults(func=_export_cmd)
 
     d = sub.add_parser("demo", help="end-to-end example: graphs, operations, pose alignment, drawings")
     d.add_argument("--out", default="out/demo", help="folder for the pictures")
@@ -395,14 +601,39 @@ def _convert_policy_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Modules of the optional extras (pyproject.toml), for the error a missing one gives.
+EXTRAS = {
+    "stable_baselines3": "rl",
+    "torch": "rl",
+    "sb3_contrib": "rl",
+    "manifold3d": "assets",
+    "coacd": "assets",
+    "ray": "ray",
+    "minari": "data",
+}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     # Headless rendering: MuJoCo picks its OpenGL backend when first imported, so choose it here.
     os.environ.setdefault("MUJOCO_GL", "egl")
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
+    except ModuleNotFoundError as exc:
+        extra = EXTRAS.get((exc.name or "").split(".")[0])
+        if extra is None:
+            raise
+        print(
+            f"error: {exc.name} is not installed; it comes with the '{extra}' extra: "
+            f"pip install 'connector-envs[{extra}]'",
+            file=sys.stderr,
+        )
+        return 2
+    except BrokenPipeError:  # `connector-envs graph ops chair | head`: the reader left, nothing is wrong
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (GraphError, FileNotFoundError, KeyError, ValueError, UnsafePolicyFile) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {exc.args[0] if isinstance(exc, KeyError) and exc.args else exc}", file=sys.stderr)
         return 2
 
 

@@ -11,7 +11,8 @@ from .registry import INSERTION_BUDGET, SCREW_BUDGET
 
 #: Default weight of the dense distance reward: -1 per cm of distance to the target, per step.
 DISTANCE_WEIGHT = 100.0
-RENDER_MODES = ("human", "rgb_array")
+#: Render modes, as Gymnasium's MuJoCo envs name them (``depth_array``: metres from the camera).
+RENDER_MODES = ("human", "rgb_array", "depth_array")
 #: How a single-operation episode holds its fixed component: as static bodies, or as free bodies on soft
 #: fixture welds (what the full task does, where the fixed component changes from one operation to the next).
 FIXTURES = ("static", "weld")
@@ -68,6 +69,8 @@ class EnvConfig:
     width: int = 480
     height: int = 360
     fixture: str = "static"
+    camera_name: str | None = None
+    camera_id: int | None = None
 
     def __post_init__(self) -> None:
         for name in NON_NEGATIVE + POSITIVE:
@@ -102,6 +105,12 @@ class EnvConfig:
             raise ValueError(
                 f"render_mode must be one of {list(RENDER_MODES)} or None, got {self.render_mode!r}"
             )
+        if self.camera_name is not None and self.camera_id is not None:
+            raise ValueError("give camera_name or camera_id, not both")
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 0 < value <= 8192:
+                raise ValueError(f"{name} must be a whole number of pixels in 1..8192, got {value!r}")
 
     @property
     def frame_skip(self) -> int:

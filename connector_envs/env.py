@@ -9,6 +9,7 @@ from :mod:`connector_envs.contract`.
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, ClassVar, NamedTuple
@@ -145,9 +146,16 @@ class AssemblyEnv(gym.Env):
     (reward per m of distance), ``time_penalty`` (reward per step), ``sensor_noise`` (scale of the seeded
     Gaussian noise on the wrench and proprioceptive observations, 1 = a Robotiq FT 300-S wrist sensor and
     a UR-class arm's encoders, :data:`~connector_envs.contract.SENSOR_NOISE`; 0 = exact, for debugging),
-    ``render_mode`` (``"rgb_array"`` or ``"human"``), ``width``, ``height``, ``fixture`` (how a
-    single-operation episode holds its fixed component: ``"static"``, bodies without joints, or ``"weld"``,
-    free bodies on fixture welds as in the full task).
+    ``render_mode`` (``"rgb_array"``, ``"depth_array"``: metres from the camera, or ``"human"``: MuJoCo's
+    passive viewer, which needs a display; without one it raises and ``metadata["render_modes"]`` leaves
+    it out), ``width``, ``height`` (pixels), ``camera_name`` / ``camera_id`` (a camera of the model:
+    ``"track"``, the default, follows the gripper; ``camera_id=-1`` is MuJoCo's free camera),
+    ``fixture`` (how a single-operation episode holds its fixed component: ``"static"``, bodies without
+    joints, or ``"weld"``, free bodies on fixture welds as in the full task).
+
+    ``gym.make`` wraps the env in a ``TimeLimit`` of its own step budget (``env.max_episode_steps``: the
+    operation's with ``operation=k``, the sum of all of them for the full task), so
+    ``env.spec.max_episode_steps`` is right for the episode made.
 
     ## Version History
     * v0: initial release.
@@ -175,6 +183,8 @@ class AssemblyEnv(gym.Env):
         width: int = 480,
         height: int = 360,
         fixture: str = "static",
+        camera_name: str | None = None,
+        camera_id: int | None = None,
     ):
         if isinstance(task, str) and task not in TASKS and not Path(task).is_dir():
             raise ValueError(
@@ -202,14 +212,25 @@ class AssemblyEnv(gym.Env):
             width,
             height,
             fixture,
+            camera_name,
+            camera_id,
         )
         self.config.check_operation(len(self._ops))
+        if self.config.render_mode == "human" and not has_display():
+            raise NoDisplayError(
+                "render_mode='human' opens MuJoCo's viewer window, and this machine has no display "
+                "(neither DISPLAY nor WAYLAND_DISPLAY is set). Use render_mode='rgb_array' (with "
+                "gymnasium.wrappers.RecordVideo for a video), `connector-envs export` for a scene to open "
+                "elsewhere, or run under a virtual display (xvfb-run)."
+            )
         cfg = self.config
         self.operation = cfg.operation
         self.perturbation, self.rotation_perturbation = cfg.perturbation, cfg.rotation_perturbation
         self.frame_skip = cfg.frame_skip
         self.render_mode, self.width, self.height = cfg.render_mode, cfg.width, cfg.height
-        self.metadata = {**self.metadata, "render_fps": round(cfg.control_frequency)}
+        # The modes this machine can render: "human" needs a display (Gymnasium's check_env tries each).
+        modes = [m for m in RENDER_MODES if m != "human" or has_display()]
+        self.metadata = {**self.metadata, "render_modes": modes, "render_fps": round(cfg.control_frequency)}
 
         heaviest = max(p.inertial.mass for p in self.task.parts.values())
         extent = float(np.ptp(np.array([p.pose.t for p in self.task.parts.values()]), axis=0).max())
@@ -223,6 +244,7 @@ class AssemblyEnv(gym.Env):
         if self.operation is not None:
             op = self._ops[self.operation]
             scene, static = {*op.fixed, *op.held}, (op.fixed if cfg.fixture == "static" else ())
+        self._scene = (scene, static)  # what build_model was given (export rebuilds the same spec)
         self.model, self.index = build_model(self.task, self.gripper, cfg.timestep, scene, static)
         self.data = mujoco.MjData(self.model)
         idx = self.index
@@ -246,6 +268,7 @@ class AssemblyEnv(gym.Env):
         self.observation_structure = dict(OBSERVATION_STRUCTURE)
         self._noise_std = noise_std(cfg.sensor_noise)
         self._noise_rng = np.random.default_rng(0)
+        self.camera = self._camera(cfg.camera_name, cfg.camera_id)
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
         self._k = 0 if self.operation is None else self.operation
@@ -507,13 +530,43 @@ class AssemblyEnv(gym.Env):
         """The connection operation the episode is at."""
         return self._plan(self._k).op
 
+    @property
+    def max_episode_steps(self) -> int:
+        """Steps an episode may take: the operation's budget, or for the full task the sum of all of them."""
+        if self.operation is not None:
+            return self._plan(self.operation).budget
+        return sum(self._plan(k).budget for k in range(len(self._ops)))
+
     # ---- rendering -----------------------------------------------------------------------------------
+    def _camera(self, name: str | None, camera_id: int | None) -> int:
+        """The id of the rendering camera (-1: MuJoCo's free camera)."""
+        names = [self.model.camera(i).name for i in range(self.model.ncam)]
+        if name is not None:
+            if name not in names:
+                raise ValueError(f"unknown camera_name {name!r}; this model's cameras: {', '.join(names)}")
+            return names.index(name)
+        if camera_id is not None:
+            if isinstance(camera_id, bool) or not isinstance(camera_id, int | np.integer):
+                raise ValueError(f"camera_id must be an int, got {camera_id!r}")
+            if not -1 <= camera_id < self.model.ncam:
+                raise ValueError(
+                    f"camera_id must be -1 (free camera) or 0..{self.model.ncam - 1} ({', '.join(names)}), "
+                    f"got {camera_id}"
+                )
+            return int(camera_id)
+        return self.index.camera
+
     def render(self):
-        if self.render_mode == "rgb_array":
+        """An (height, width, 3) uint8 image (``rgb_array``), an (height, width) float32 depth in metres
+        (``depth_array``), or None after updating the viewer window (``human``) or without a mode."""
+        if self.render_mode in ("rgb_array", "depth_array"):
             if self._renderer is None:
                 self._renderer = mujoco.Renderer(self.model, self.height, self.width)
-            self._renderer.update_scene(self.data, camera=self.index.camera)
-            return self._renderer.render().copy()
+                if self.render_mode == "depth_array":
+                    self._renderer.enable_depth_rendering()
+            self._renderer.update_scene(self.data, camera=self.camera)
+            image = self._renderer.render().copy()
+            return image.astype(np.float32) if self.render_mode == "depth_array" else image
         if self.render_mode == "human":
             if self._viewer is None:
                 from mujoco import viewer
@@ -529,3 +582,21 @@ class AssemblyEnv(gym.Env):
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
+
+
+class NoDisplayError(RuntimeError):
+    """``render_mode="human"`` on a machine without a display."""
+
+
+def has_display() -> bool:
+    """Whether a window can open: on Linux and the BSDs an X11 or Wayland display must be set."""
+    if sys.platform.startswith(("linux", "freebsd", "openbsd")):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+def make_registered(**kwargs: Any) -> gym.Env:
+    """The entry point of the registered ids: the env in a ``TimeLimit`` of its own budget (so that
+    ``spec.max_episode_steps`` is the operation's when ``operation`` is given)."""
+    env = AssemblyEnv(**kwargs)
+    return gym.wrappers.TimeLimit(env, env.max_episode_steps)

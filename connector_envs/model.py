@@ -130,7 +130,20 @@ def build_model(
     bodies: Collection[str] | None = None,
     static: Collection[str] = (),
 ) -> tuple[mujoco.MjModel, SceneIndex]:
-    """Compile the task's simulation model and index it.
+    """Compile the task's simulation model (:func:`build_spec`) and index it."""
+    spec, body_names, fixed = build_spec(task, gripper, timestep, bodies, static)
+    model = spec.compile()
+    return model, _index(model, task, body_names, gripper, frozenset(fixed))
+
+
+def build_spec(
+    task: Task,
+    gripper: FloatingGripper,
+    timestep: float = 0.002,
+    bodies: Collection[str] | None = None,
+    static: Collection[str] = (),
+) -> tuple[mujoco.MjSpec, list[str], set[str]]:
+    """The task's simulation model as an uncompiled spec, with the names of its bodies and the static ones.
 
     ``bodies`` (part and connector instance ids) limits the scene to the bodies one operation involves
     (default: all). A single-operation episode needs only its fixed and held components: every other body
@@ -256,9 +269,7 @@ def build_model(
         coupling.solref, coupling.solimp = _weld_solref(spec), WELD_SOLIMP
         _weld(spec, f"slot/{inst.id}", f"{inst.id}/slot", inst.id)
 
-    model = spec.compile()
-    index = _index(model, task, body_names, gripper, frozenset(fixed))
-    return model, index
+    return spec, body_names, fixed
 
 
 def _index(

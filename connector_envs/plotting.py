@@ -44,24 +44,25 @@ def _layout(graph: AssemblyGraph) -> dict[str, tuple[float, float]]:
 
 
 def describe(op: Operation) -> str:
-    """A one-line human description of an operation, e.g. ``3. insert leg_b onto rail (dowel)``."""
+    """A one-line human description of an operation, numbered from 0 as ``operation=k`` and every table
+    count, e.g. ``op 3: insert leg_b onto rail (dowel)``."""
     held = ", ".join(op.held) if len(op.held) <= 2 else f"{op.held[0]} +{len(op.held) - 1}"
     onto = {"connector_insertion": "into", "insertion": "onto", "fastening": "into"}[op.stage]
     target = ", ".join(sorted({a.part for a, _ in op.pairs}))
-    return f"{op.index + 1}. {STAGE_VERB[op.stage]} {held} {onto} {target} ({TYPE_ABBREV[op.type]})"
+    return f"op {op.index}: {STAGE_VERB[op.stage]} {held} {onto} {target} ({TYPE_ABBREV[op.type]})"
 
 
 def draw_graph(graph: AssemblyGraph, out: str | os.PathLike[str], title: str | None = None) -> None:
     """Draw the hierarchy to an image file: composition (black arrows), equivalence (orange dashed),
-    connection edges (green, labelled with their numbered operations), and the operation list."""
+    connection edges (green, labelled with their operations, numbered from 0), and the operation list."""
     ops = graph.operations()
     pos = _layout(graph)
     instance_edge = {i.id: n for n, e in enumerate(graph.connections) for i in e.instances}
     edge_ops: dict[int, list[int]] = defaultdict(list)
     for op in ops:
         for inst in op.instances:
-            if op.index + 1 not in edge_ops[instance_edge[inst]]:
-                edge_ops[instance_edge[inst]].append(op.index + 1)
+            if op.index not in edge_ops[instance_edge[inst]]:
+                edge_ops[instance_edge[inst]].append(op.index)
 
     n_leaves = len(graph.leaves(graph.root))
     height = 1 - min(y for _, y in pos.values())
@@ -154,14 +155,14 @@ def draw_graph(graph: AssemblyGraph, out: str | os.PathLike[str], title: str | N
     ax.axis("off")
     ax.plot([], [], color="black", label="composition")
     ax.plot([], [], color="tab:orange", ls="--", label="equivalence")
-    ax.plot([], [], color="tab:green", lw=2, label="connection (#steps)")
+    ax.plot([], [], color="tab:green", lw=2, label="connection (#operations)")
     ax.legend(loc="lower left", fontsize=7.5, frameon=False)
     counts = defaultdict(int)
     for op in ops:
         counts[op.type] += 1
     ax.set_title(
         title
-        or f"{graph.name}: {len(graph.parts)} parts, {len(ops)} steps "
+        or f"{graph.name}: {len(graph.parts)} parts, {len(ops)} operations "
         f"({', '.join(f'{TYPE_ABBREV[k]} {v}' for k, v in counts.items())})",
         fontsize=10,
     )

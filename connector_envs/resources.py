@@ -9,9 +9,14 @@ from pathlib import Path
 _CHECKOUT = Path(__file__).resolve().parent.parent
 
 
+def in_checkout() -> bool:
+    """Whether the package runs from a source checkout (its data folders are the repository's)."""
+    return (_CHECKOUT / "pyproject.toml").is_file() and (_CHECKOUT / "graphs").is_dir()
+
+
 def _root(folder: str) -> Path:
     local = _CHECKOUT / folder
-    if local.is_dir() and (_CHECKOUT / "pyproject.toml").is_file():
+    if local.is_dir() and in_checkout():
         return local
     return Path(str(resources.files(f"connector_envs.data.{folder}")))
 

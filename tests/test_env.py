@@ -13,7 +13,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import connector_envs
 from connector_envs.contract import screw_engaged
-from connector_envs.env import AssemblyEnv
+from connector_envs.env import AssemblyEnv, NoDisplayError
 from connector_envs.mechanics import State, body_pose
 from connector_envs.strategies import BelievedTarget, HideGroundTruth, Oracle, run_episode
 from connector_envs.task import TASKS, load_task
@@ -37,7 +37,66 @@ def test_registered_step_limits_match_the_graphs():
         ops = load_task(task).graph.operations()
         steps = sum(600 if o.type == "screw" else 400 for o in ops)
         assert steps == expected.get(task, 8 * 400)  # Table 2's operation counts
-        assert gym.spec(env_id).max_episode_steps == steps
+        assert connector_envs.registry.episode_steps(task) == steps
+        env = gym.make(env_id)
+        assert env.spec.max_episode_steps == steps == env.unwrapped.max_episode_steps
+        env.close()
+
+
+def test_a_single_operations_time_limit_is_its_own_budget():
+    # Wrappers that read the spec (sb3-contrib's TimeFeatureWrapper) see the episode's real length.
+    for op, budget in ((0, 400), (4, 600)):  # shoe shelf: op 0 a mortise-tenon, op 4 a screw
+        env = gym.make("Connector/ShoeShelf-v0", operation=op)
+        assert env.unwrapped.current_operation.stage == ("fastening" if budget == 600 else "insertion")
+        assert env.spec.max_episode_steps == budget
+        env.reset(seed=0)
+        steps, terminated, truncated = 0, False, False
+        while not (terminated or truncated) and steps <= budget:
+            _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
+            steps += 1
+        assert truncated and steps == budget == info["step_budget"]  # the zero action never succeeds
+        env.close()
+    env = gym.make("Connector/ShoeShelf-v0", operation=0, insertion_budget=50)
+    assert env.spec.max_episode_steps == 50  # a changed budget is the limit too
+    env = gym.make("Connector/ShoeShelf-v0", operation=0, max_episode_steps=20)
+    assert env.spec.max_episode_steps == 20  # make's own argument still wins
+
+
+def test_depth_array_and_cameras_like_gymnasiums_mujoco_envs():
+    env = gym.make("Connector/Plane-v0", render_mode="depth_array", width=64, height=48)
+    env.reset(seed=0)
+    depth = env.render()
+    assert depth.shape == (48, 64) and depth.dtype == np.float32
+    assert 0.05 < float(np.median(depth)) < 5 and depth.std() > 1e-3  # metres, a scene with relief
+    env.close()
+    free = gym.make("Connector/Plane-v0", render_mode="rgb_array", width=64, height=48, camera_id=-1)
+    track = gym.make("Connector/Plane-v0", render_mode="rgb_array", width=64, height=48, camera_name="track")
+    free.reset(seed=0), track.reset(seed=0)
+    assert not np.array_equal(free.render(), track.render())  # two viewpoints (positive control below)
+    same = gym.make("Connector/Plane-v0", render_mode="rgb_array", width=64, height=48)
+    same.reset(seed=0)
+    assert np.array_equal(same.render(), track.render())  # "track" is the default
+    with pytest.raises(ValueError, match="this model's cameras: track"):
+        AssemblyEnv("plane", camera_name="top")
+    with pytest.raises(ValueError, match="camera_id must be -1"):
+        AssemblyEnv("plane", camera_id=7)
+    with pytest.raises(ValueError, match="not both"):
+        AssemblyEnv("plane", camera_id=0, camera_name="track")
+    with pytest.raises(ValueError, match="width"):
+        AssemblyEnv("plane", width=0)
+
+
+def test_human_rendering_without_a_display_is_a_python_error_with_advice(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(NoDisplayError, match="rgb_array"):
+        gym.make("Connector/Plane-v0", render_mode="human")
+    env = gym.make("Connector/Plane-v0", operation=0)
+    assert env.unwrapped.metadata["render_modes"] == ["rgb_array", "depth_array"]
+    check_env(env.unwrapped)  # Gymnasium's checker with its defaults tries every listed mode
+    # positive control: with a display set, "human" is listed (the viewer is not opened here)
+    monkeypatch.setenv("DISPLAY", ":99")
+    assert "human" in gym.make("Connector/Plane-v0", operation=0).unwrapped.metadata["render_modes"]
 
 
 def test_rgb_array_render():

@@ -81,7 +81,7 @@ def test_evaluate_compares_the_policy_with_each_strategy_trial_by_trial(trained,
     from connector_envs.cli import main
 
     out = tmp_path / "ev"
-    args = ["evaluate", "--policy", str(trained), "--env", "Connector/Plane-v0", "--operation", "1"]
+    args = ["evaluate", "--policy", str(trained), "--env", "Connector/Plane-v0", "--operation", "0"]
     assert (
         main([*args, "--trials", "3", "--compare", "grid", "random", "--out", str(out), "--in-process"]) == 0
     )
@@ -94,6 +94,26 @@ def test_evaluate_compares_the_policy_with_each_strategy_trial_by_trial(trained,
         mine = {r.seed: r.success for r in records if r.strategy == row["a"]}
         assert row["pairs"] == 3 and row["b_successes"] == sum(wins.values())
         assert row["only_a"] == sum(mine[s] and not wins[s] for s in wins)
+
+
+def test_evaluate_checks_the_policy_against_the_env_and_names_its_folder(
+    trained, tmp_path, capsys, monkeypatch
+):
+    from connector_envs.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    # trained on plane op 0: chair op 9 (and plane op 1) are refused, naming what it was trained on
+    for env, op in (("chair", "9"), ("Connector/Plane-v0", "1")):
+        assert main(["evaluate", "--policy", str(trained), "--env", env, "--operation", op]) == 2
+        err = capsys.readouterr().err
+        assert "trained on Connector/Plane-v0 operation 0" in err and "--allow-mismatch" in err
+    assert not (tmp_path / "out").exists()  # nothing ran
+    # positive control: the right env and operation run, into a folder named after the run
+    args = ["evaluate", "--policy", str(trained), "--env", "plane", "--operation", "0", "--trials", "1"]
+    assert main([*args, "--compare", "--in-process"]) == 0
+    out = tmp_path / "out" / "evaluate" / trained.parent.name / "plane-op0"
+    assert (out / "trials.jsonl").is_file()
+    assert f"wrote {out.relative_to(tmp_path)}/" in capsys.readouterr().out
 
 
 def test_a_retrained_model_at_the_same_path_is_rerun(trained, tmp_path):
