@@ -609,7 +609,7 @@ EXTRAS = {
     "manifold3d": "assets",
     "coacd": "assets",
     "ray": "ray",
-    "minari": "data",
+    "dm_env": "dm",
 }
 
 
