@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).parent.parent
@@ -32,9 +33,15 @@ def test_wheel_carries_graphs_and_assets(tmp_path):
         "from connector_envs.extraction.pipeline import template; assert 'JSON' in template(1)\n"
         "from importlib import resources; import connector_envs.rl.inputs\n"
         "assert 'ppo:' in (resources.files('connector_envs.rl') / 'hyperparams.yml').read_text()\n"
+        "from connector_envs.cli import main\n"
+        "assert main(['graph', 'validate', 'chair']) == 0  # shipped graphs by name, from the wheel\n"
+        "assert main(['build-assets', '--tasks', 'chair']) == 2  # never rebuilt inside site-packages\n"
         "print(len(load_task('chair').graph.operations()))\n"
     )
     env = {**os.environ, "PYTHONPATH": str(target)}
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "22"
+    assert out.stdout.strip().splitlines()[-1] == "22" and "--out DIR" in out.stderr
+    with zipfile.ZipFile(wheel) as archive:  # the package index shows what it is about
+        meta = archive.read(next(n for n in archive.namelist() if n.endswith("dist-info/METADATA"))).decode()
+    assert "Classifier: Topic :: Scientific/Engineering" in meta and "Keywords: robotics" in meta
