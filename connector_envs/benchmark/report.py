@@ -209,6 +209,9 @@ def write_outputs(board: dict[str, Any], out: Path) -> None:
             )
     (out / "leaderboard.md").write_text(markdown(board) + "\nPer operation:\n\n" + operations_markdown(board))
     plot(board, out / "leaderboard.png")
+    from .html import html_page
+
+    (out / "leaderboard.html").write_text(html_page(board, out / "leaderboard.png"))
 
 
 def plot(board: dict[str, Any], path: Path) -> None:

@@ -1,0 +1,86 @@
+"""The static leaderboard page: made from the records' board, with every strategy's row and interval,
+the paper's rows, one drill-down per task, the plot inside it; and, where chromium is installed, sorted
+by its own script in a real headless browser (benchmarks/html_check.py)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import re
+import shutil
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from connector_envs.benchmark import run_leaderboard
+from connector_envs.benchmark.html import html_page
+
+FULL = Path(__file__).parent.parent / "baselines" / "leaderboard-full"
+
+
+class _Cells(HTMLParser):
+    """Text of every table row, per table id (or 'drill-N'), and the images."""
+
+    def __init__(self):
+        super().__init__()
+        self.tables, self.images, self._table, self._row, self._n = {}, [], None, None, 0
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "table":
+            self._table = a.get("id") or f"drill-{self._n}"
+            self._n += a.get("id") is None
+            self.tables[self._table] = []
+        elif tag == "tr":
+            self._row = []
+        elif tag == "img":
+            self.images.append(a["src"][:30])
+
+    def handle_endtag(self, tag):
+        if tag == "tr" and self._row is not None:
+            self.tables[self._table].append(" ".join(self._row))
+            self._row = None
+
+    def handle_data(self, data):
+        if self._row is not None and data.strip():
+            self._row.append(data.strip())
+
+
+def test_the_page_shows_every_strategy_the_paper_and_each_operation():
+    board = json.loads((FULL / "leaderboard.json").read_text())
+    page = _Cells()
+    page.feed(html_page(board, FULL / "leaderboard.png"))
+    rows = page.tables["tasks"][1:]
+    assert [r.split()[0] for r in rows] == [*board["tasks"], "random", "grid", "hybrid"]
+    grid = next(r for r in rows if r.startswith("grid ") and "paper" not in r)
+    ci = board["tasks_ci95"]["grid"]["chair"]
+    assert f"{board['tasks']['grid']['chair']:.3f} [{ci[0]:.2f}, {ci[1]:.2f}]" in grid
+    assert "grid (paper, Isaac Lab) 0.733" in " ".join(rows)
+    drills = [t for t in page.tables if t.startswith("drill")]
+    assert len(drills) == 4 and len(page.tables["drill-0"]) == 1 + 22  # the chair's 22 operations
+    assert page.images == ["data:image/png;base64,iVBORw0K"]  # the plot (a PNG), inside the page
+
+
+def test_every_leaderboard_run_writes_its_page(tmp_path):
+    run_leaderboard(
+        tmp_path, tasks=["lego_figure"], strategies=["random"], trials=1, progress=False, isolate=False
+    )
+    text = (tmp_path / "leaderboard.html").read_text()
+    assert '<table id="tasks"' in text and "LEGO Figure" in text and "op 7 (mortise_tenon)" in text
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="needs chromium (apt-get install chromium)")
+def test_the_page_sorts_in_a_real_browser_and_renders(tmp_path):
+    spec = importlib.util.spec_from_file_location(
+        "html_check", FULL.parent.parent / "benchmarks" / "html_check.py"
+    )
+    html_check = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(html_check)
+    board = json.loads((FULL / "leaderboard.json").read_text())
+    page = tmp_path / "page.html"
+    page.write_text(html_page(board, FULL / "leaderboard.png"))
+    assert html_check.check(page, board, tmp_path) == []
+    # positive control: a page whose script is broken fails the check
+    page.write_text(re.sub(r"sortTable\(table, 1\);", "sortTable(table, 1); throw 0;", page.read_text()))
+    assert any("did not run" in p for p in html_check.check(page, board, tmp_path))
