@@ -393,6 +393,23 @@ def _export_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def _collect_cmd(args: argparse.Namespace) -> int:
+    from .collect import collect
+
+    folder = collect(
+        _task_name(args.task),
+        args.operation,
+        args.strategy,
+        args.episodes,
+        Path(args.out),
+        seed=args.seed,
+        perturbation=args.perturbation,
+        name=args.name,
+    )
+    print(f"wrote {folder} (Minari dataset; load it with MINARI_DATASETS_PATH={args.out})")
+    return 0
+
+
 def _demo_cmd(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
@@ -575,6 +592,19 @@ def build_parser() -> argparse.ArgumentParser:
             sc.add_argument("--out", required=True, help="output folder")
             sc.set_defaults(func=_export_cmd)
 
+    co = sub.add_parser(
+        "collect", help="record a strategy's episodes into a Minari dataset (needs the data extra)"
+    )
+    co.add_argument("task", help=f"{', '.join(TASKS)} or its Gymnasium id")
+    co.add_argument("--operation", type=int, required=True, help="operation number (from 0)")
+    co.add_argument("--strategy", default="spiral", help="random, grid, hybrid or spiral")
+    co.add_argument("--episodes", type=int, default=100)
+    co.add_argument("--seed", type=int, default=0, help="first seed (all below the leaderboard's 10000)")
+    co.add_argument("--perturbation", type=float, default=0.003, help="hidden offset bound, m")
+    co.add_argument("--name", help="Minari dataset id (default: connector-envs/<task>-op<k>-<strategy>-v0)")
+    co.add_argument("--out", default="datasets", help="the MINARI_DATASETS_PATH to write to")
+    co.set_defaults(func=_collect_cmd)
+
     d = sub.add_parser("demo", help="end-to-end example: graphs, operations, pose alignment, drawings")
     d.add_argument("--out", default="out/demo", help="folder for the pictures")
     d.set_defaults(func=_demo_cmd)
@@ -610,6 +640,8 @@ EXTRAS = {
     "coacd": "assets",
     "ray": "ray",
     "dm_env": "dm",
+    "minari": "data",
+    "h5py": "data",
 }
 
 

@@ -24,7 +24,21 @@ LAYERS: list[tuple[str, set[str]]] = [
     ("strategies", {"strategies"}),
     ("benchmark", {"benchmark"}),
     ("rl", {"rl"}),
-    ("apps", {"extraction", "render", "plotting", "export", "dm", "demo", "cli", "__main__", "__init__"}),
+    (
+        "apps",
+        {
+            "extraction",
+            "render",
+            "plotting",
+            "export",
+            "dm",
+            "collect",
+            "demo",
+            "cli",
+            "__main__",
+            "__init__",
+        },
+    ),
 ]
 #: Layers that must not import the asset generator although it lies below them.
 NO_ASSETS = {"simulation", "strategies", "benchmark", "rl"}

@@ -1,0 +1,154 @@
+"""Demonstrations: episodes of a strategy recorded into a Minari dataset, for imitation learning.
+
+    connector-envs collect plane --operation 9 --strategy spiral --episodes 100 --out datasets
+    # then, with MINARI_DATASETS_PATH=datasets:
+    #   minari.load_dataset("connector-envs/plane-op9-spiral-v0")
+
+The strategy acts as under the leaderboard protocol (through
+:class:`~connector_envs.strategies.HideGroundTruth`), and the dataset holds what it saw and did:
+observations, actions, rewards, terminations, truncations and the numeric public infos. The ground truth
+of each episode (its reset seed, hidden offset and outcome) is kept apart, in ``ground_truth.jsonl``
+beside the dataset, so that a learner trained on the dataset cannot read it by accident. Episode ``k``
+resets with the trial seed of ``seed + k`` (:func:`~connector_envs.benchmark.seeds.env_seed`); seeds
+must lie below the leaderboard's 10 000.
+
+Needs the ``data`` extra (``pip install 'connector-envs[data]'``: minari with its HDF5 backend).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+from .benchmark.seeds import FIRST_LEADERBOARD_SEED, env_seed
+from .registry import TASK_INFO
+from .strategies import HideGroundTruth
+from .strategies.isolated import make_strategy
+
+#: The file of per-episode ground truth beside the dataset.
+GROUND_TRUTH = "ground_truth.jsonl"
+
+
+def dataset_id(task: str, operation: int, strategy: str) -> str:
+    """The default Minari id: ``connector-envs/<task>-op<k>-<strategy>-v0``."""
+    return f"connector-envs/{task.replace('_', '-')}-op{operation}-{strategy}-v0"
+
+
+def _numeric(info: dict[str, Any]) -> dict[str, np.ndarray]:
+    """The public info Minari can store (numbers; the operation's type and stage are in the metadata)."""
+    return {
+        k: np.asarray(v) for k, v in info.items() if isinstance(v, int | float) and not isinstance(v, bool)
+    }
+
+
+def collect(
+    task: str,
+    operation: int,
+    strategy: str,
+    episodes: int,
+    out: Path,
+    seed: int = 0,
+    perturbation: float = 0.003,
+    name: str | None = None,
+    progress: bool = True,
+) -> Path:
+    """Record ``episodes`` episodes of ``strategy`` on one operation into a Minari dataset under ``out``
+    (the ``MINARI_DATASETS_PATH`` it is written to); returns the dataset's folder.
+
+    Raises:
+        ValueError: a seed range reaching the leaderboard's seeds, an unknown task, fewer than 1 episode,
+            or a dataset of that id already in ``out``.
+    """
+    import minari
+    from minari.data_collector import EpisodeBuffer
+
+    if task not in TASK_INFO:
+        raise ValueError(f"unknown task {task!r}; valid: {', '.join(TASK_INFO)}")
+    if episodes < 1:
+        raise ValueError(f"episodes must be at least 1, got {episodes}")
+    if seed < 0 or seed + episodes > FIRST_LEADERBOARD_SEED:
+        raise ValueError(
+            f"seeds {seed}..{seed + episodes - 1} reach the leaderboard's (from {FIRST_LEADERBOARD_SEED}): "
+            "collect demonstrations below them"
+        )
+    name = name or dataset_id(task, operation, strategy)
+    out = Path(out)
+    os.environ["MINARI_DATASETS_PATH"] = str(out.resolve())
+    if name in minari.list_local_datasets():
+        raise ValueError(f"{out} already holds a dataset {name!r}; delete it or choose another --name")
+    env = gym.make(TASK_INFO[task].env_id, operation=operation, perturbation=perturbation)
+    hidden = HideGroundTruth(env)
+    buffers, truth = [], []
+    for k in tqdm(range(episodes), desc=f"collect {strategy}", disable=not progress):
+        s = make_strategy(strategy, seed + k)
+        reset_seed = env_seed(task, operation, seed + k)
+        obs, info = hidden.reset(seed=reset_seed)
+        s.reset(obs, info)
+        observations, actions, rewards, terminations, truncations = [obs], [], [], [], []
+        infos = {key: [value] for key, value in _numeric(info).items()}
+        done = False
+        while not done:
+            action = np.asarray(s.act(obs, info), dtype=np.float32)
+            obs, reward, terminated, truncated, info = hidden.step(action)
+            done = terminated or truncated
+            for store, value in (
+                (observations, obs),
+                (actions, action),
+                (rewards, float(reward)),
+                (terminations, terminated),
+                (truncations, truncated),
+            ):
+                store.append(value)
+            for key, value in _numeric(info).items():
+                infos[key].append(value)
+        buffers.append(
+            EpisodeBuffer(
+                id=k,
+                seed=reset_seed,
+                observations=observations,
+                actions=actions,
+                rewards=rewards,
+                terminations=terminations,
+                truncations=truncations,
+                infos=infos,
+            )
+        )
+        outcome = env.unwrapped.outcome()
+        truth.append(
+            {
+                "episode": k,
+                "seed": seed + k,
+                "reset_seed": reset_seed,
+                "hidden_offset": env.unwrapped.ground_truth().hidden_offset.tolist(),
+                "success": outcome.success,
+                "steps": len(actions),
+                "sim_fault": outcome.sim_fault,
+            }
+        )
+    op = env.unwrapped.current_operation
+    with warnings.catch_warnings():  # Minari asks for an e-mail address and an evaluation env
+        warnings.simplefilter("ignore", UserWarning)
+        dataset = minari.create_dataset_from_buffers(
+            dataset_id=name,
+            buffer=buffers,
+            env=env.spec,
+            algorithm_name=f"connector-envs strategy {strategy}",
+            author="connector-envs collect",
+            description=(
+                f"{episodes} episodes of the {strategy} strategy on {task} operation {operation} "
+                f"({op.type}, {op.stage}), hidden offset bound {perturbation * 1000:g} mm, seeds from "
+                f"{seed}. Ground truth per episode in {GROUND_TRUTH} beside the dataset."
+            ),
+            data_format="hdf5",
+        )
+    env.close()
+    folder = Path(dataset.spec.data_path).parent
+    (folder / GROUND_TRUTH).write_text("".join(json.dumps(t) + "\n" for t in truth))
+    return folder
