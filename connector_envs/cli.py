@@ -201,10 +201,12 @@ def _print_against_reference(board: dict, reference: Path, out: Path) -> None:
 
 
 def _train_cmd(args: argparse.Namespace) -> int:
+    from .registry import TASK_INFO
     from .rl.train import train
 
+    task = _task_name(args.env)
     path = train(
-        args.env,
+        TASK_INFO[task].env_id if task in TASK_INFO else args.env,
         args.operation,
         args.algo,
         args.steps,
@@ -502,8 +504,10 @@ def build_parser() -> argparse.ArgumentParser:
     lb.set_defaults(func=_leaderboard_cmd)
 
     tr = sub.add_parser("train", help="train an RL policy (PPO or SAC) on one operation (needs the rl extra)")
-    tr.add_argument("--env", required=True, help="e.g. Connector/Plane-v0")
-    tr.add_argument("--operation", type=int, required=True)
+    tr.add_argument(
+        "--env", required=True, help="a task or its Gymnasium id, e.g. plane or Connector/Plane-v0"
+    )
+    tr.add_argument("--operation", type=int, required=True, help="operation number (from 0)")
     tr.add_argument("--algo", default="ppo", help="ppo or sac")
     tr.add_argument("--steps", type=int, default=200_000)
     tr.add_argument("--seed", type=int, default=0)
