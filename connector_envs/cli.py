@@ -252,7 +252,7 @@ def _policy_run(policy: Path) -> tuple[Path | None, dict]:
 
 
 def _evaluate_cmd(args: argparse.Namespace) -> int:
-    from .benchmark import markdown, run_leaderboard
+    from .benchmark import FIRST_LEADERBOARD_SEED, markdown, run_leaderboard
     from .registry import TASK_INFO
 
     task = _task_name(args.env)
@@ -289,6 +289,14 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
     if args.compare:
         print(_paired_report(out, f"policy:{args.policy}", args.compare, task, args.operation))
     written = "leaderboard.{json,csv,md,png}, trials.jsonl" + (", paired.{md,json}" if args.compare else "")
+    if args.video:
+        from .render import record_episode
+
+        policy_name = f"policy:{args.policy}"  # the protocol's first trial, as its record
+        _, success = record_episode(
+            task, args.operation, policy_name, FIRST_LEADERBOARD_SEED, out / "video.gif"
+        )
+        written += f", video.gif (the first trial: {'success' if success else 'failure'})"
     print(f"wrote {out}/ ({written})")
     return 0
 
@@ -540,6 +548,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--env", required=True, help="a task or its Gymnasium id, e.g. plane or Connector/Plane-v0"
     )
     evp.add_argument("--operation", type=int, required=True, help="operation number (from 0)")
+    evp.add_argument(
+        "--video", action="store_true", help="also write video.gif of the protocol's first trial"
+    )
     evp.add_argument(
         "--allow-mismatch",
         action="store_true",

@@ -101,3 +101,44 @@ def render_task_pictures(task: Task, out: Path, width: int = 960, height: int = 
     draw_graph(task.graph, out / "graph.png", title=None)
     written.append(out / "graph.png")
     return written
+
+
+def record_episode(
+    task: str,
+    operation: int,
+    strategy: str,
+    seed: int,
+    path: Path,
+    every: int = 2,
+    width: int = 480,
+    height: int = 360,
+) -> tuple[Path, bool]:
+    """A GIF of the protocol's trial ``seed`` of ``strategy`` (any name the leaderboard takes) on one
+    operation: the same reset and strategy seeds as its trial record, run through ``HideGroundTruth``;
+    every ``every``-th control step is a frame, played at the control rate. Returns the path and whether
+    the episode succeeded."""
+    from PIL import Image
+
+    from .benchmark.seeds import env_seed
+    from .env import AssemblyEnv
+    from .strategies import HideGroundTruth
+    from .strategies.isolated import make_strategy
+
+    env = AssemblyEnv(task, operation=operation, render_mode="rgb_array", width=width, height=height)
+    hidden = HideGroundTruth(env)
+    player = make_strategy(strategy, seed)
+    obs, info = hidden.reset(seed=env_seed(task, operation, seed))
+    player.reset(obs, info)
+    frames, done, k = [env.render()], False, 0
+    while not done:
+        obs, _, terminated, truncated, info = hidden.step(player.act(obs, info))
+        done, k = terminated or truncated, k + 1
+        if k % every == 0 or done:
+            frames.append(env.render())
+    success = env.outcome().success
+    env.close()
+    images = [Image.fromarray(f) for f in frames]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    duration = round(1000 * every / env.metadata["render_fps"])
+    images[0].save(path, save_all=True, append_images=images[1:], duration=duration, loop=0)
+    return path, success

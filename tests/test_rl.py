@@ -114,6 +114,15 @@ def test_evaluate_checks_the_policy_against_the_env_and_names_its_folder(
     out = tmp_path / "out" / "evaluate" / trained.parent.name / "plane-op0"
     assert (out / "trials.jsonl").is_file()
     assert f"wrote {out.relative_to(tmp_path)}/" in capsys.readouterr().out
+    # --video: a GIF of the protocol's first trial, which ends as that trial's record says
+    assert main([*args, "--compare", "--in-process", "--video"]) == 0
+    printed = capsys.readouterr().out
+    record = next(r for r in load_records(out / "trials.jsonl") if r.seed == 10000)
+    assert f"the first trial: {'success' if record.success else 'failure'}" in printed
+    from PIL import Image
+
+    with Image.open(out / "video.gif") as gif:
+        assert gif.n_frames >= record.steps // 2 and gif.size == (480, 360)
 
 
 def test_a_retrained_model_at_the_same_path_is_rerun(trained, tmp_path):
@@ -413,3 +422,30 @@ def test_non_utf8_hyperparameters_and_zero_steps_are_refused(tmp_path):
     with pytest.raises(ConfigError, match="steps must be a whole number >= 1"):
         train("Connector/Plane-v0", 0, steps=0, out=tmp_path / "x", progress=False)
     assert not (tmp_path / "x").exists()  # nothing written
+
+
+def test_tensorboard_logging_writes_the_training_scalars(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    config = tmp_path / "tb.yml"
+    config.write_text(
+        "ppo:\n  default:\n    policy: MlpPolicy\n    n_steps: 64\n    batch_size: 64\n"
+        f"    tensorboard_log: {tmp_path / 'tb'}\n"
+    )
+    train(
+        "Connector/Plane-v0",
+        0,
+        hyperparams=config,
+        steps=128,
+        out=tmp_path / "run",
+        eval_freq=10**6,
+        progress=False,
+    )
+    events = list((tmp_path / "tb" / "run").glob("events.out.tfevents.*"))
+    assert len(events) == 1
+    scalars = EventAccumulator(str(events[0])).Reload().Tags()["scalars"]
+    assert "train/value_loss" in scalars and "time/fps" in scalars
+    assert (tmp_path / "run" / "progress.csv").stat().st_size > 0  # the CSV log as before
+    # positive control: without tensorboard_log no event file is written
+    train("Connector/Plane-v0", 0, steps=64, out=tmp_path / "plain", eval_freq=10**6, progress=False)
+    assert not list(tmp_path.rglob("plain/events.out.tfevents.*"))

@@ -294,7 +294,7 @@ def train(
     Returns:
         The path of the saved model.
     """
-    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.logger import Logger, make_output_format
     from stable_baselines3.common.vec_env import VecNormalize
 
     if env_id not in ENV_IDS:
@@ -333,7 +333,12 @@ def train(
         else {}
     )
     model = cls(env=env, seed=seed, verbose=0, **{**params, **schedule})
-    model.set_logger(configure(str(out), ["csv"]))
+    # progress.csv always; TensorBoard events too when the hyperparameters name a tensorboard_log folder
+    # (SB3 would set its own logger from it, which the CSV logger replaces: both, then)
+    formats = [make_output_format("csv", str(out))]
+    if params.get("tensorboard_log"):
+        formats.append(make_output_format("tensorboard", str(Path(params["tensorboard_log"]) / out.name)))
+    model.set_logger(Logger(str(out), formats))
 
     callbacks = _callbacks(out, steps, curriculum, eval_env, max(eval_freq // n_envs, 1), n_eval, progress)
     if normalize:
