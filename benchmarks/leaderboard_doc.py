@@ -36,13 +36,9 @@ def paired_section(out: Path, strategies: list[str]) -> str:
         for a, b in PAIRS:
             if {a, b} <= ran & set(strategies):
                 rows.append((TITLES[task], paired_comparison(mine, a, b)))
-    table = paired_markdown(c for _, c in rows).splitlines()
-    table[0] = "| task " + table[0]
-    table[1] = "|---" + table[1]
-    table[2:] = [f"| {task} {line}" for (task, _), line in zip(rows, table[2:], strict=True)]
+    table = paired_markdown((c for _, c in rows), labels=(task for task, _ in rows))
     return (
-        "\n".join(table)
-        + "\n\nPaired by trial (same task, operation and seed: the same hidden offset); p is the exact "
+        table + "\nPaired by trial (same task, operation and seed: the same hidden offset); p is the exact "
         "two-sided McNemar test on the trials only one of the two solved.\n"
     )
 

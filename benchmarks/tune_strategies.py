@@ -11,6 +11,8 @@ import sys
 import time
 from collections import defaultdict
 
+from tqdm import tqdm
+
 from connector_envs.benchmark.records import TrialKey, TrialRecord
 from connector_envs.benchmark.runner import batches_of, run_batches
 from connector_envs.benchmark.seeds import FIRST_LEADERBOARD_SEED
@@ -51,7 +53,13 @@ def main(argv: list[str] | None = None) -> None:
                 keys += [TrialKey(task, op, s, seed) for s in args.strategies for seed in range(first, stop)]
     records: list[TrialRecord] = []
     t0 = time.perf_counter()
-    run_batches(batches_of(keys), args.perturbation, args.workers, "process", records.extend, isolate=False)
+    with tqdm(total=len(keys), desc="tuning trials") as bar:
+
+        def done(batch: list[TrialRecord]) -> None:
+            records.extend(batch)
+            bar.update(len(batch))
+
+        run_batches(batches_of(keys), args.perturbation, args.workers, "process", done, isolate=False)
     by: dict[tuple[str, int, str], list[TrialRecord]] = defaultdict(list)
     for r in records:
         by[(r.task, r.operation, r.strategy)].append(r)

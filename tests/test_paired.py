@@ -25,6 +25,11 @@ def test_discordant_pairs_decide_and_the_p_value_is_the_exact_binomial():
     # independent rates would have said little: the same counts unpaired differ less clearly
     assert paired_comparison(a + b, "b", "a").p_value == pytest.approx(c.p_value)
     assert "| a | b | 12 | 11 | 5 | 7 | 1 | 0.0703 |" in paired_markdown([c])
+    labelled = paired_markdown([c], labels=["Plane"]).splitlines()
+    assert labelled[0].startswith("| task | A |") and labelled[1].startswith("|---|---|")
+    assert labelled[2] == "| Plane | a | b | 12 | 11 | 5 | 7 | 1 | 0.0703 |"
+    with pytest.raises(ValueError, match="2 labels for 1"):
+        paired_markdown([c], labels=["Plane", "Chair"])
 
 
 def test_identical_outcomes_have_p_one_and_faults_leave_the_pairing():

@@ -57,15 +57,25 @@ def paired_comparison(records: Iterable[TrialRecord], a: str, b: str) -> PairedC
     return PairedComparison(a, b, len(common), sum(wins_a), sum(wins_b), only_a, only_b, float(p))
 
 
-def paired_markdown(comparisons: Iterable[PairedComparison]) -> str:
-    """A Markdown table of comparisons, one row each."""
+def paired_markdown(
+    comparisons: Iterable[PairedComparison], labels: Iterable[str] | None = None, label: str = "task"
+) -> str:
+    """A Markdown table of comparisons, one row each; with ``labels``, a first column ``label`` that
+    names each row (e.g. its task)."""
+    comparisons = list(comparisons)
+    names = None if labels is None else list(labels)
+    if names is not None and len(names) != len(comparisons):
+        raise ValueError(f"{len(names)} labels for {len(comparisons)} comparisons")
+    lead, rule = (f"| {label} ", "|---") if names is not None else ("", "")
     lines = [
-        "| A | B | paired trials | A solved | B solved | only A | only B | McNemar p |",
-        "|---|---|---|---|---|---|---|---|",
+        lead + "| A | B | paired trials | A solved | B solved | only A | only B | McNemar p |",
+        rule + "|---|---|---|---|---|---|---|---|",
     ]
-    for c in comparisons:
+    for i, c in enumerate(comparisons):
         p = f"{c.p_value:.3g}" if c.p_value > 0 else "< 1e-300"  # below float's range
+        first = f"| {names[i]} " if names is not None else ""
         lines.append(
-            f"| {c.a} | {c.b} | {c.pairs} | {c.a_successes} | {c.b_successes} | {c.only_a} | {c.only_b} | {p} |"
+            first
+            + f"| {c.a} | {c.b} | {c.pairs} | {c.a_successes} | {c.b_successes} | {c.only_a} | {c.only_b} | {p} |"
         )
     return "\n".join(lines) + "\n"
