@@ -187,6 +187,17 @@ def test_bottoming_out_without_being_fastened_is_beside_the_stud_not_in_the_hole
         assert s.phase == "lift" and s.i == 2 and s.retries == 1
 
 
+def test_a_first_contact_a_little_below_the_mouths_heights_is_a_tip_in_its_chamfer():
+    depth, bound = INFO["insertion_depth"], INFO["perturbation"]
+    lowest = depth - bound - search.Z_MARGIN  # the lowest height the mouth can have
+    for height, surface in ((lowest - 0.5 * search.ENTRY, True), (lowest - search.ENTRY - 0.0005, False)):
+        s = GridSearch(seed=0)
+        s.reset(obs_at((0, 0, 0.03)), INFO)
+        s.target = s.points[0].copy()
+        _descend_onto(s, height)
+        assert (s.surface is not None) == surface and (s.phase == "jammed") == surface
+
+
 def test_sinking_deeper_than_the_connector_is_sliding_off_not_an_insertion():
     depth = INFO["insertion_depth"]
     s = GridSearch(seed=0)

@@ -29,7 +29,8 @@ from .base import screw_turn
 #: strategy's trials instead of counting another version's (the others' records stay valid).
 #: 1: the first release's; 2: sized grid centre out, guards, the paper's Random, the spiral;
 #: 3 (Grid, Hybrid): a bottomed-out socket beside a stud is no insertion, a move caught on a neighbour
-#: ends in an attempt where it stands, lifts clear of a neighbour met above the mouth's heights.
+#: ends in an attempt where it stands, lifts clear of a neighbour met above the mouth's heights;
+#: 4 (Grid, Hybrid): a first contact up to ENTRY below the mouth's heights is the mouth (a chamfer).
 
 #: Hover height above the surface while moving between attempts (m).
 HOVER = 0.0008
@@ -84,6 +85,9 @@ RETRIES = 1
 #: same depth as one over it), not in it: the next point, no retry.
 BOTTOMED = 0.3e-3
 BOTTOMED_STEPS = 6
+#: Grid / Hybrid: how far below the mouth's lowest height a first contact may be and still be the mouth
+#: (a tip caught in its chamfer), m.
+ENTRY = 1.0e-3
 #: Hybrid: lateral force that starts a force-guided correction (N), the virtual stiffness that turns it
 #: into a step (N/m) and the largest step (m).
 LATERAL_FORCE = 1.0
@@ -300,7 +304,7 @@ class GridSearch(_Base):
     connector's insertion depth (it slid off an edge) is abandoned."""
 
     name = "grid"
-    version = 3
+    version = 4
 
     def reset(self, obs: np.ndarray, info: Mapping[str, Any]) -> None:
         super().reset(obs, info)
@@ -381,6 +385,12 @@ class GridSearch(_Base):
             if self.timer >= self.jam_patience(obs):
                 self._next_point()
         return a
+
+    def _in_window(self, z: float) -> bool:
+        """As the base's, and down to ENTRY further below: a first contact can be a tip already in the
+        mouth's chamfer (with a 1 mm bound the window is 1.5 mm, and a tenon caught 0.9 mm into its
+        chamfer was taken for one beside the part)."""
+        return -self.window - ENTRY <= z - self.depth <= self.window
 
     def _bottom(self, sunk: float) -> bool:
         """Sunk about the insertion depth: where a real insertion seats."""
