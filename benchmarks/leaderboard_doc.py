@@ -11,6 +11,7 @@ time) and, in the README, ``headline``.
 from __future__ import annotations
 
 import argparse
+import shutil
 from pathlib import Path
 
 from docsection import write_section
@@ -70,6 +71,7 @@ def main(out: Path, doc: Path, readme: Path) -> str:
     write_section(doc, "paired", paired_section(out, board["settings"]["strategies"]))
     write_section(doc, "hard-operations", hard_section(board))
     write_section(readme, "headline", text.split("\n\n")[0])
+    shutil.copyfile(out / "leaderboard.png", doc.parent / "leaderboard_full.png")  # the plot in the doc
     return text
 
 
