@@ -390,8 +390,8 @@ def _view_cmd(args: argparse.Namespace) -> int:
             time.sleep(1.0 / env.metadata["render_fps"])
         outcome = env.outcome()
         print(f"{args.strategy}: {'success' if outcome.success else 'failure'} ({outcome})")
-        while window.is_running():
-            time.sleep(0.05)
+        while window.is_running():  # until the user closes the window
+            time.sleep(0.2)
     return 0
 
 

@@ -122,3 +122,28 @@ def test_export_and_view_from_the_command_line(tmp_path, capsys, monkeypatch):
     assert main(["view", "plane", "--operation", "2"]) == 0
     assert seen == {"nbody": AssemblyEnv("plane", operation=2).model.nbody, "t": pytest.approx(0.0, abs=1)}
     assert cli.EXTRAS["stable_baselines3"] == "rl"
+
+
+def test_view_watches_a_strategy_through_the_protocols_boundary(monkeypatch, capsys):
+    class Window:  # MuJoCo's passive viewer, closed by the user after the episode
+        synced = 0
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def is_running(self):
+            return self.synced < 1000
+
+        def sync(self):
+            Window.synced += 1
+
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setattr("mujoco.viewer.launch_passive", lambda model, data: Window())
+    # the idle wait after the episode (0.2 s naps; a step waits 1 / 20 s) is the user closing the window
+    monkeypatch.setattr("time.sleep", lambda s: setattr(Window, "synced", Window.synced + (s > 0.1) * 1000))
+    assert main(["view", "plane", "--operation", "1", "--strategy", "spiral"]) == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith("spiral: success") and 1 < Window.synced  # one sync per step, then closed
