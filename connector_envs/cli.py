@@ -239,21 +239,10 @@ def _select_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
-def _policy_run(policy: Path) -> tuple[Path | None, dict]:
-    """The training run a saved model belongs to (the folder with its ``config.yml``: the model's or the
-    one above it, for checkpoints) and that config; (None, {}) when there is none."""
-    import yaml
-
-    for folder in (policy.parent, policy.parent.parent):
-        config = folder / "config.yml"
-        if config.is_file():
-            return folder, yaml.safe_load(config.read_text()) or {}
-    return None, {}
-
-
 def _evaluate_cmd(args: argparse.Namespace) -> int:
     from .benchmark import FIRST_LEADERBOARD_SEED, markdown, run_leaderboard
     from .registry import TASK_INFO
+    from .strategies.policy_files import run_config
 
     task = _task_name(args.env)
     if task not in TASK_INFO:
@@ -261,7 +250,7 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
     policy = Path(args.policy)
     if not policy.is_file():
         raise FileNotFoundError(f"no saved model at {policy}")
-    run, config = _policy_run(policy)
+    run, config = run_config(policy)
     trained = (config.get("env"), config.get("operation"))
     asked = (TASK_INFO[task].env_id, args.operation)
     if run is None:

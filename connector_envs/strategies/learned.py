@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..contract import OBS_SIZE, public, screw_engaged
-from .policy_files import ObservationStats, UnsafePolicyFile, load_policy
+from .policy_files import ObservationStats, UnsafePolicyFile, load_policy, run_config
 from .search import STRATEGIES
 
 
@@ -174,18 +174,11 @@ class TrainedPolicy:
     privileged = False
 
     def __init__(self, path: str | Path, seed: int = 0):
-        import yaml
-
         self.path = Path(path)
         if not self.path.is_file():
             raise FileNotFoundError(f"no trained policy at {self.path}")
         self.name = f"policy:{self.path}"
-        configs = [
-            d / "config.yml"
-            for d in (self.path.parent, self.path.parent.parent)
-            if (d / "config.yml").exists()
-        ]
-        saved = (yaml.safe_load(configs[0].read_text()) if configs else {}) or {}
+        _, saved = run_config(self.path)
         stats = normalization_stats_for(self.path)
         if stats is not None and stats.suffix == ".pkl":
             raise UnsafePolicyFile(

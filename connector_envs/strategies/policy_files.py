@@ -111,6 +111,18 @@ def _space(entry: dict[str, Any]):  # -> gymnasium.spaces.Box
     return spaces.Box(bounds[0].reshape(shape), bounds[1].reshape(shape), dtype=np.float32)
 
 
+def run_config(model: Path) -> tuple[Path | None, dict[str, Any]]:
+    """The training run a saved model belongs to: the folder holding its ``config.yml`` (the model's own,
+    or the one above it for a checkpoint) and that config (YAML, ``safe_load``); (None, {}) without one."""
+    import yaml
+
+    for folder in (model.parent, model.parent.parent):
+        config = folder / "config.yml"
+        if config.is_file():
+            return folder, yaml.safe_load(config.read_text()) or {}
+    return None, {}
+
+
 def load_policy(path: Path, algo: str | None = None, policy_kwargs: dict[str, Any] | None = None):
     """The SB3 policy network of ``path`` (a ``model.zip``), rebuilt without unpickling anything.
 
