@@ -63,19 +63,23 @@ def export_scene(env: AssemblyEnv, out: Path) -> Path:
         eq = spec.equality(model.equality(i).name)
         eq.data, eq.active = model.eq_data[i], bool(data.eq_active[i])
     spec.option.disableflags = model.opt.disableflags
-    ctrl = _fold_joints_into_bodies(spec, model, data)
-    spec.add_key(name=KEYFRAME, qpos=_qpos0(spec), ctrl=ctrl)
+    qpos, ctrl = _fold_joints_into_bodies(spec, model, data)
+    spec.add_key(name=KEYFRAME, qpos=qpos, ctrl=ctrl)
     path = out / "scene.xml"
     path.write_text(spec.to_xml())
     return path
 
 
-def _fold_joints_into_bodies(spec: mujoco.MjSpec, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+def _fold_joints_into_bodies(
+    spec: mujoco.MjSpec, model: mujoco.MjModel, data: mujoco.MjData
+) -> tuple[np.ndarray, np.ndarray]:
     """Make the current state the scene's rest state: each body's pose takes in its joints' positions
     (free joints: the body's pose; hinges and slides: a turn or shift of its frame, their ranges shifted
-    alike), so the scene opens as the env left it. Returns the controls in the new joint coordinates
-    (a position servo's target less its joint's folded position)."""
+    alike), so the scene opens as the env left it. Returns the new rest state (qpos0: the free joints'
+    poses, the others at their reference) and the controls in the new joint coordinates (a position
+    servo's target less its joint's folded position)."""
     shift = np.zeros(model.njnt)
+    qpos = data.qpos.copy()
     for j in range(model.njnt):
         body = spec.body(model.body(model.jnt_bodyid[j]).name)
         joint = spec.joint(model.joint(j).name)
@@ -103,13 +107,9 @@ def _fold_joints_into_bodies(spec: mujoco.MjSpec, model: mujoco.MjModel, data: m
             body.quat = new
         if model.jnt_limited[j]:
             joint.range = model.jnt_range[j] - q
-        shift[j] = q
+        shift[j], qpos[a] = q, model.qpos0[a]
     ctrl = data.ctrl.copy()
     for u in range(model.nu):
         if model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_JOINT:
             ctrl[u] -= shift[model.actuator_trnid[u, 0]]
-    return ctrl
-
-
-def _qpos0(spec: mujoco.MjSpec) -> np.ndarray:
-    return spec.compile().qpos0.copy()
+    return qpos, ctrl
