@@ -216,7 +216,8 @@ class AssemblyEnv(gym.Env):
             camera_id,
         )
         self.config.check_operation(len(self._ops))
-        if self.config.render_mode == "human" and not has_display():
+        display = has_display()
+        if self.config.render_mode == "human" and not display:
             raise NoDisplayError(
                 "render_mode='human' opens MuJoCo's viewer window, and this machine has no display "
                 "(neither DISPLAY nor WAYLAND_DISPLAY is set). Use render_mode='rgb_array' (with "
@@ -229,7 +230,7 @@ class AssemblyEnv(gym.Env):
         self.frame_skip = cfg.frame_skip
         self.render_mode, self.width, self.height = cfg.render_mode, cfg.width, cfg.height
         # The modes this machine can render: "human" needs a display (Gymnasium's check_env tries each).
-        modes = [m for m in RENDER_MODES if m != "human" or has_display()]
+        modes = [m for m in RENDER_MODES if m != "human" or display]
         self.metadata = {**self.metadata, "render_modes": modes, "render_fps": round(cfg.control_frequency)}
 
         heaviest = max(p.inertial.mass for p in self.task.parts.values())
