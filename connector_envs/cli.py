@@ -225,7 +225,7 @@ def _train_cmd(args: argparse.Namespace) -> int:
 def _select_cmd(args: argparse.Namespace) -> int:
     from .rl.select import select_checkpoint
 
-    result = select_checkpoint(args.run, args.episodes, args.workers)
+    result = select_checkpoint(args.run, args.episodes, args.workers, baseline=args.baseline)
     print("| training steps | validation success | median steps of successes |")
     print("|---|---|---|")
     for r in result["rows"]:
@@ -243,13 +243,12 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
     from .benchmark import FIRST_LEADERBOARD_SEED, markdown, run_leaderboard
     from .registry import TASK_INFO
     from .strategies.policy_files import run_config
+    from .strategies.shipped import resolve_policy, shipped_policies
 
     task = _task_name(args.env)
     if task not in TASK_INFO:
         raise ValueError(f"evaluate runs a shipped task; got {args.env!r}")
-    policy = Path(args.policy)
-    if not policy.is_file():
-        raise FileNotFoundError(f"no saved model at {policy}")
+    policy = resolve_policy(args.policy)
     run, config = run_config(policy)
     trained = (config.get("env"), config.get("operation"))
     asked = (TASK_INFO[task].env_id, args.operation)
@@ -260,8 +259,11 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
             f"{policy} was trained on {trained[0]} operation {trained[1]} ({run / 'config.yml'}), not "
             f"{asked[0]} operation {asked[1]}; pass --allow-mismatch to run it there anyway"
         )
-    name = (run.name if run is not None else policy.stem) + (
-        "" if policy.name == "model.zip" else f"-{policy.stem}"
+    name = (
+        args.policy
+        if args.policy in shipped_policies() and not Path(args.policy).is_file()
+        else (run.name if run is not None else policy.stem)
+        + ("" if policy.name == "model.zip" else f"-{policy.stem}")
     )
     out = Path(args.out) if args.out else Path("out/evaluate") / name / f"{task}-op{args.operation}"
     board = run_leaderboard(
@@ -474,7 +476,8 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument(
         "--strategies",
         nargs="+",
-        help="random, grid, hybrid, spiral, policy:PATH/model.zip or py:module:Class (default: the four scripted)",
+        help="random, grid, hybrid, spiral, policy:PATH/model.zip, policy:NAME (a shipped policy) or "
+        "py:module:Class (default: the four scripted)",
     )
     lb.add_argument(
         "--trials",
@@ -529,10 +532,17 @@ def build_parser() -> argparse.ArgumentParser:
     sel.add_argument("--run", required=True, help="the training run's --out folder")
     sel.add_argument("--episodes", type=int, default=50, help="validation trials per saved model")
     sel.add_argument("--workers", type=int, default=1)
+    sel.add_argument(
+        "--baseline", help="strategy run beside the models (default: the run's residual base, else grid)"
+    )
     sel.set_defaults(func=_select_cmd)
 
     evp = sub.add_parser("evaluate", help="a trained policy under the leaderboard protocol")
-    evp.add_argument("--policy", required=True, help="path to model.zip")
+    evp.add_argument(
+        "--policy",
+        required=True,
+        help="path to a model.zip, or a shipped policy's name (connector-envs policies)",
+    )
     evp.add_argument(
         "--env", required=True, help="a task or its Gymnasium id, e.g. plane or Connector/Plane-v0"
     )
@@ -556,6 +566,11 @@ def build_parser() -> argparse.ArgumentParser:
     evp.add_argument("--out", help="output folder (default: out/evaluate/<run>/<task>-op<k>)")
     _add_reuse_argument(evp)
     evp.set_defaults(func=_evaluate_cmd)
+
+    pol = sub.add_parser(
+        "policies", help="the shipped trained policies (use as policy:NAME or --policy NAME)"
+    )
+    pol.set_defaults(func=_policies_cmd)
 
     cp = sub.add_parser(
         "convert-policy",
@@ -613,6 +628,15 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="out/demo", help="folder for the pictures")
     d.set_defaults(func=_demo_cmd)
     return parser
+
+
+def _policies_cmd(args: argparse.Namespace) -> int:
+    from .strategies.shipped import policy_card, shipped_policies
+
+    for name in shipped_policies():
+        card = policy_card(name)
+        print(f"{name}: {card['env']} operation {card['operation']} - {card.get('description', '')}")
+    return 0
 
 
 def _convert_policy_cmd(args: argparse.Namespace) -> int:

@@ -1,5 +1,6 @@
-"""Where the shipped data lives: ``graphs/`` and ``assets/`` at the repository root in a checkout, mapped
-into the wheel as ``connector_envs.data.graphs`` / ``connector_envs.data.assets`` when installed."""
+"""Where the shipped data lives: ``graphs/``, ``assets/`` and ``policies/`` at the repository root in a
+checkout, mapped into the wheel as ``connector_envs.data.graphs`` / ``.assets`` / ``.policies`` when
+installed."""
 
 from __future__ import annotations
 
@@ -29,3 +30,8 @@ def graphs_dir() -> Path:
 def assets_dir() -> Path:
     """Folder holding one Menagerie-style sub-folder per task."""
     return _root("assets")
+
+
+def policies_dir() -> Path:
+    """Folder holding one sub-folder per shipped trained policy (:mod:`connector_envs.strategies.shipped`)."""
+    return _root("policies")

@@ -1,4 +1,4 @@
-"""An installed wheel finds the shipped graphs and assets (not only a checkout does)."""
+"""An installed wheel finds the shipped graphs, assets and policies (not only a checkout does)."""
 
 from __future__ import annotations
 
@@ -36,6 +36,8 @@ def test_wheel_carries_graphs_and_assets(tmp_path):
         "from connector_envs.cli import main\n"
         "assert main(['graph', 'validate', 'chair']) == 0  # shipped graphs by name, from the wheel\n"
         "assert main(['build-assets', '--tasks', 'chair']) == 2  # never rebuilt inside site-packages\n"
+        "from connector_envs.strategies.shipped import resolve_policy, shipped_policies\n"
+        "assert 'site' in str(resolve_policy('plane-op9')) and len(shipped_policies()) >= 3  # by name\n"
         "print(len(load_task('chair').graph.operations()))\n"
     )
     env = {**os.environ, "PYTHONPATH": str(target)}

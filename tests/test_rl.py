@@ -254,6 +254,7 @@ def test_residual_policy_trains_and_evaluates_with_the_same_inputs(tmp_path):
         "residual_scale": 0.5,
         "controlled_axes": [0, 1, 2],
         "residual_until_inserted": True,
+        "privileged_critic": False,
     }
     assert saved["hyperparams"]["curriculum"] is None  # the residual entry of hyperparams.yml applied
     # the run's own hyperparams.yml gives back exactly what it used, whatever the shipped defaults become

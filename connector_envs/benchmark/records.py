@@ -131,9 +131,9 @@ def is_current(record: TrialRecord, fingerprints: dict[str, str] | None = None) 
 
 
 def model_fingerprint(strategy: str) -> str:
-    """Which version of a strategy made a record: for ``policy:PATH`` the first 16 hex digits of the sha256
-    of its saved model (``""`` for a missing file), for a scripted strategy ``scripted-N`` with N its
-    class's ``version`` (:mod:`~connector_envs.strategies.search`), ``""`` for your own
+    """Which version of a strategy made a record: for ``policy:PATH`` (or a shipped policy's name) the first
+    16 hex digits of the sha256 of its saved model (``""`` for a missing file), for a scripted strategy
+    ``scripted-N`` with N its class's ``version`` (:mod:`~connector_envs.strategies.search`), ``""`` for your own
     ``py:`` class. A retrained model at the same path, or a changed scripted strategy, gets a new one, so
     the old records are not taken for its own (they are rerun, and kept in the file)."""
     from ..strategies.search import STRATEGIES
@@ -142,8 +142,11 @@ def model_fingerprint(strategy: str) -> str:
         return f"scripted-{STRATEGIES[strategy].version}"
     if not strategy.startswith("policy:"):
         return ""
-    path = Path(strategy.removeprefix("policy:"))
-    if not path.is_file():
+    from ..strategies.shipped import resolve_policy
+
+    try:
+        path = resolve_policy(strategy.removeprefix("policy:"))
+    except FileNotFoundError:
         return ""
     stat = path.stat()
     return _file_sha(str(path.resolve()), stat.st_mtime_ns, stat.st_size)

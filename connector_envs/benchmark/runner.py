@@ -7,7 +7,6 @@ import os
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
-from pathlib import Path
 from typing import Any
 
 from ..env import AssemblyEnv
@@ -27,14 +26,16 @@ def check_strategy_names(names: Sequence[str]) -> None:
     Raises:
         KeyError: A name is neither a scripted strategy, ``policy:PATH`` nor ``py:module:Class`` (the
             message lists the valid ones).
-        FileNotFoundError: A ``policy:PATH`` names no file.
+        FileNotFoundError: A ``policy:PATH`` names neither a file nor a shipped policy.
     """
     bad = [n for n in names if not is_strategy_name(n)]
     if bad:
         raise KeyError(f"unknown strategies {bad}; valid: {VALID_NAMES}")
-    absent = [n for n in names if n.startswith("policy:") and not Path(n.removeprefix("policy:")).is_file()]
-    if absent:
-        raise FileNotFoundError(f"no saved model at {[n.removeprefix('policy:') for n in absent]}")
+    from ..strategies.shipped import resolve_policy
+
+    for name in names:
+        if name.startswith("policy:"):
+            resolve_policy(name.removeprefix("policy:"))  # raises, listing the shipped names
 
 
 _ENVS: dict[tuple[str, int, float], Any] = {}

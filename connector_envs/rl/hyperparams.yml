@@ -9,6 +9,8 @@
 #   env_kwargs: AssemblyEnv arguments for the training envs (the evaluation callback's too; the leaderboard
 #     protocol always evaluates in the default env), e.g. the reward's distance_weight and time_penalty.
 #   learning_rate: a number, or {start: a, end: b} for a linear schedule over the training.
+#   privileged_critic (ppo, MlpPolicy): the critic also sees the hidden offset and the true errors during
+#     training (asymmetric actor-critic, connector_envs/rl/privileged.py); only the actor is evaluated.
 # The "residual" entry applies on top of the others when a residual policy is trained.
 ppo:
   default:
@@ -38,6 +40,32 @@ ppo:
     controlled_axes: [0, 1, 2]
     residual_until_inserted: true
     policy_kwargs: {net_arch: [256, 256], log_std_init: -1.6}
+recurrent_ppo:
+  # sb3-contrib's RecurrentPPO: an LSTM between the features and the MLP heads gives the policy a memory of
+  # where it has already searched (beside the time feature, which says only how long). Its update steps
+  # through every rollout step by step (the sequences hold episode starts), ~1 s per minibatch here: one
+  # minibatch per epoch (batch_size = n_steps * n_envs) and 4 epochs keep it near PPO's wall time
+  default:
+    n_envs: 2
+    policy: MlpLstmPolicy
+    n_steps: 512
+    batch_size: 1024
+    n_epochs: 4
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    ent_coef: 0.0
+    clip_range: 0.2
+    normalize: true
+    curriculum: {start: 0.0005, end: 0.003, fraction: 0.5}
+    time_feature: true
+    policy_kwargs: {net_arch: [128, 128], lstm_hidden_size: 128}
+  residual:
+    curriculum: null
+    residual_scale: 0.5
+    controlled_axes: [0, 1, 2]
+    residual_until_inserted: true
+    policy_kwargs: {net_arch: [128, 128], lstm_hidden_size: 128, log_std_init: -1.6}
 sac:
   default:
     n_envs: 2

@@ -11,6 +11,7 @@ import gymnasium as gym
 import numpy as np
 
 from ..strategies.learned import InputAdapter, PolicyInputs
+from .privileged import privileged_features, privileged_space
 
 #: The :class:`PolicyInputs` fields a hyperparameter file sets (the residual base comes from ``--residual``).
 HYPERPARAMETER_INPUTS = frozenset(f.name for f in fields(PolicyInputs)) - {"residual"}
@@ -19,7 +20,8 @@ HYPERPARAMETER_INPUTS = frozenset(f.name for f in fields(PolicyInputs)) - {"resi
 class PolicyInputWrapper(gym.Wrapper):
     """Training-side view of an :class:`AssemblyEnv` through :class:`PolicyInputs` (extended observation
     space, residual actions). ``info`` passes through unchanged: the reward and the Monitor read it, the
-    base strategy and the policy never do."""
+    base strategy and the policy never do. With ``privileged_critic`` the observation ends in the
+    privileged features (:mod:`.privileged`), which only the critic's columns take."""
 
     def __init__(self, env: gym.Env, inputs: PolicyInputs, seed: int = 0):
         super().__init__(env)
@@ -31,12 +33,20 @@ class PolicyInputWrapper(gym.Wrapper):
             np.concatenate([high, np.ones(n, np.float32)]),
             dtype=np.float32,
         )
+        if inputs.privileged_critic:
+            self.observation_space = privileged_space(self.observation_space)
+        self.privileged = inputs.privileged_critic
         self.action_space = gym.spaces.Box(-1.0, 1.0, (len(inputs.controlled_axes),), dtype=np.float32)
 
     def reset(self, **kwargs: Any):
         obs, info = self.env.reset(**kwargs)
-        return self.adapter.reset(obs, info), info
+        return self._with_privileged(self.adapter.reset(obs, info), info), info
 
     def step(self, action: Any):
         obs, reward, terminated, truncated, info = self.env.step(self.adapter.action(action))
-        return self.adapter.observe(obs), reward, terminated, truncated, info
+        return self._with_privileged(self.adapter.observe(obs), info), reward, terminated, truncated, info
+
+    def _with_privileged(self, policy_input: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        if not self.privileged:
+            return policy_input
+        return np.concatenate([policy_input, privileged_features(info)])

@@ -2,9 +2,10 @@
 
 Every saved model of a run (``checkpoints/model_N_steps.zip`` and the final ``model.zip``) runs the same
 trials as the leaderboard protocol, on seeds from :data:`VALIDATION_SEED` (9 000, below the leaderboard's
-10 000 and apart from the training streams), beside the Grid Search on the same seeds. The evaluation
-callback does this during training on 10 episodes of a continuing stream, which is too few to choose on
-(docs/rl.md); this runs as many as asked, resumably, in parallel, after training or while it goes on.
+10 000 and apart from the training streams), beside the run's residual base strategy (or the Grid Search)
+on the same seeds. The evaluation callback does this during training on 10 episodes of a continuing
+stream, which is too few to choose on (docs/rl.md); this runs as many as asked, resumably, in parallel,
+after training or while it goes on.
 """
 
 from __future__ import annotations
@@ -49,11 +50,12 @@ def select_checkpoint(
     run: str | Path,
     episodes: int = 50,
     workers: int = 1,
-    baseline: str = "grid",
+    baseline: str | None = None,
     progress: bool = True,
 ) -> dict[str, Any]:
-    """Run every saved model of ``run`` (and ``baseline``) on ``episodes`` validation seeds and pick the
-    most successful model, the earliest of equals. Writes ``run/selection/`` (the trials, resumable, with
+    """Run every saved model of ``run`` (and ``baseline``: by default the residual base strategy of the
+    run, else the Grid Search) on ``episodes`` validation seeds and pick the most successful model, the
+    earliest of equals. Writes ``run/selection/`` (the trials, resumable, with
     the leaderboard's tables), ``selection.csv``, ``selection.png`` and ``selected.yml``.
 
     Returns:
@@ -72,6 +74,7 @@ def select_checkpoint(
             f"the leaderboard's {FIRST_LEADERBOARD_SEED}), got {episodes}"
         )
     config = yaml.safe_load((run / "config.yml").read_text())
+    baseline = baseline or (config.get("inputs") or {}).get("residual") or "grid"
     task, operation = ENV_IDS[config["env"]], int(config["operation"])
     names = [f"policy:{path}" for _, path in models]
     out = run / "selection"

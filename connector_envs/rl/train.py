@@ -1,6 +1,7 @@
-"""``connector-envs train``: PPO or SAC on one operation of a task, with hyperparameters from YAML,
-vectorised envs, observation / reward normalisation, a perturbation curriculum, checkpoints, an
-evaluation callback, a progress bar, ``progress.csv`` and a learning-curve PNG."""
+"""``connector-envs train``: PPO, SAC or recurrent PPO (an LSTM policy, sb3-contrib) on one operation of a
+task, with hyperparameters from YAML, vectorised envs, observation / reward normalisation, a perturbation
+curriculum, an asymmetric critic (PPO), checkpoints, an evaluation callback, a progress bar,
+``progress.csv`` and a learning-curve PNG."""
 
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ EXTRA_KEYS = {"n_envs", "normalize", "curriculum", "env_kwargs"} | HYPERPARAMETE
 FIXED_ENV_ARGS = {"self", "task", "operation", "render_mode", "width", "height"}
 #: The section of an algorithm's hyperparameters applied on top when training a residual policy.
 RESIDUAL_SECTION = "residual"
-ALGOS = ("ppo", "sac")
+ALGOS = ("ppo", "sac", "recurrent_ppo")
 #: Seeds follow :mod:`connector_envs.benchmark.seeds`; at most this many parallel training envs.
 MAX_ENVS = 9
 
@@ -36,6 +37,10 @@ class ConfigError(ValueError):
 def _algo_class(algo: str) -> Any:
     if algo not in ALGOS:
         raise ConfigError(f"unknown algorithm {algo!r}; valid: {', '.join(ALGOS)}")
+    if algo == "recurrent_ppo":
+        from sb3_contrib import RecurrentPPO
+
+        return RecurrentPPO
     from stable_baselines3 import PPO, SAC
 
     return {"ppo": PPO, "sac": SAC}[algo]
@@ -320,6 +325,10 @@ def train(
         )
     except (TypeError, ValueError) as e:
         raise ConfigError(str(e)) from None
+    if inputs.privileged_critic and (algo != "ppo" or params.get("policy") != "MlpPolicy"):
+        raise ConfigError(
+            f"privileged_critic needs algo ppo with policy MlpPolicy, got {algo} with {params.get('policy')}"
+        )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     env = make_vec_env(env_id, operation, n_envs, seed, vec, inputs, env_kwargs)
@@ -327,12 +336,19 @@ def train(
     if normalize:
         env = VecNormalize(env, norm_obs=True, norm_reward=True, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
-    schedule = (
+    # constructor arguments that are not the file's values as written
+    overrides = (
         {"learning_rate": learning_rate_schedule(params["learning_rate"])}
         if isinstance(params.get("learning_rate"), dict)
         else {}
     )
-    model = cls(env=env, seed=seed, verbose=0, **{**params, **schedule})
+    if inputs.privileged_critic:  # the config keeps "MlpPolicy": evaluation rebuilds the actor alone
+        from .privileged import PRIVILEGED_SIZE, asymmetric_policy_class
+
+        actor_inputs = env.observation_space.shape[0] - PRIVILEGED_SIZE
+        overrides["policy"] = asymmetric_policy_class()
+        overrides["policy_kwargs"] = {**(params.get("policy_kwargs") or {}), "actor_inputs": actor_inputs}
+    model = cls(env=env, seed=seed, verbose=0, **{**params, **overrides})
     # progress.csv always; TensorBoard events too when the hyperparameters name a tensorboard_log folder
     # (SB3 would set its own logger from it, which the CSV logger replaces: both, then)
     formats = [make_output_format("csv", str(out))]

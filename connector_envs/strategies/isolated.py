@@ -35,7 +35,7 @@ class StrategyError(RuntimeError):
 
 
 #: The strategy names a leaderboard takes, as error messages list them.
-VALID_NAMES = f"{', '.join(STRATEGIES)}, policy:PATH/model.zip or py:module:Class"
+VALID_NAMES = f"{', '.join(STRATEGIES)}, policy:PATH/model.zip, policy:NAME (shipped) or py:module:Class"
 
 
 def is_strategy_name(name: str) -> bool:

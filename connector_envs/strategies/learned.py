@@ -38,8 +38,9 @@ from typing import Any
 import numpy as np
 
 from ..contract import OBS_SIZE, public, screw_engaged
-from .policy_files import ObservationStats, UnsafePolicyFile, load_policy, run_config
+from .policy_files import ObservationStats, UnsafePolicyFile, load_actor, load_policy, run_config
 from .search import STRATEGIES
+from .shipped import resolve_policy
 
 
 @dataclass(frozen=True)
@@ -51,10 +52,14 @@ class PolicyInputs:
     residual_scale: float = 0.5
     controlled_axes: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
     residual_until_inserted: bool = False
+    #: training only: the critic also sees ground truth (:mod:`connector_envs.rl.privileged`); the actor,
+    #: the only part that is saved for evaluation, never does
+    privileged_critic: bool = False
 
     def __post_init__(self) -> None:
         # values from YAML arrive as plain scalars and lists
         object.__setattr__(self, "time_feature", bool(self.time_feature))
+        object.__setattr__(self, "privileged_critic", bool(self.privileged_critic))
         object.__setattr__(self, "residual_until_inserted", bool(self.residual_until_inserted))
         object.__setattr__(self, "residual_scale", float(self.residual_scale))
         axes = tuple(int(a) for a in self.controlled_axes)
@@ -70,7 +75,7 @@ class PolicyInputs:
 
     @property
     def extra(self) -> int:
-        """How many values are appended to the env's observation."""
+        """How many values are appended to the env's observation for the policy (the actor)."""
         return int(self.time_feature) + (6 if self.residual else 0)
 
     def to_dict(self) -> dict[str, Any]:
@@ -160,13 +165,14 @@ class TrainedPolicy:
     beside it (:func:`normalization_stats_for`) when there are any, and seeing the env through the
     :class:`PolicyInputs` recorded in the run's ``config.yml`` (time feature,
     residual base strategy seeded with ``seed``). ``path`` may be a run's ``model.zip`` or
-    ``best_model.zip`` or one of its ``checkpoints/model_N_steps.zip``.
+    ``best_model.zip`` or one of its ``checkpoints/model_N_steps.zip``, or a shipped policy's name
+    (:mod:`.shipped`).
 
     Nothing is unpickled (:mod:`.policy_files`): the network is rebuilt from plain data and its weights
     read as tensors only.
 
     Raises:
-        FileNotFoundError: no file at ``path``.
+        FileNotFoundError: no file at ``path`` and no shipped policy of that name.
         UnsafePolicyFile: the statistics are a legacy pickle (convert them: ``connector-envs
             convert-policy RUN_DIR --trust-pickle``, for files you trust).
     """
@@ -174,10 +180,8 @@ class TrainedPolicy:
     privileged = False
 
     def __init__(self, path: str | Path, seed: int = 0):
-        self.path = Path(path)
-        if not self.path.is_file():
-            raise FileNotFoundError(f"no trained policy at {self.path}")
-        self.name = f"policy:{self.path}"
+        self.path = resolve_policy(path)
+        self.name = f"policy:{path}"
         _, saved = run_config(self.path)
         stats = normalization_stats_for(self.path)
         if stats is not None and stats.suffix == ".pkl":
@@ -187,14 +191,23 @@ class TrainedPolicy:
             )
         self.stats = ObservationStats.load(stats) if stats is not None else None
         hyper = saved.get("hyperparams") or {}
-        self.policy = load_policy(self.path, saved.get("algo"), hyper.get("policy_kwargs"))
         self.inputs = PolicyInputs.from_dict(saved.get("inputs"))
+        if self.inputs.privileged_critic:
+            # the actor alone, on the policy input: the critic's privileged columns are not rebuilt
+            n = OBS_SIZE + self.inputs.extra
+            self.policy = load_actor(self.path, n, hyper.get("policy_kwargs"))
+            self.stats = self.stats.head(n) if self.stats is not None else None
+        else:
+            self.policy = load_policy(self.path, saved.get("algo"), hyper.get("policy_kwargs"))
         self.adapter = InputAdapter(self.inputs, seed)
         self._started = False
         self._first: np.ndarray | None = None
+        self._memory: Any = None  # a recurrent policy's LSTM state (None for the others)
+        self._episode_start = True
 
     def reset(self, obs: np.ndarray, info: Mapping[str, Any]) -> None:
         self._first, self._started = self.adapter.reset(obs, info), True
+        self._memory, self._episode_start = None, True
 
     def act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> np.ndarray:
         if not self._started:
@@ -203,5 +216,8 @@ class TrainedPolicy:
         x, self._first = (self._first, None) if self._first is not None else (self.adapter.observe(obs), None)
         if self.stats is not None:
             x = self.stats.normalize(x)
-        action, _ = self.policy.predict(x, deterministic=True)
+        action, self._memory = self.policy.predict(
+            x, state=self._memory, episode_start=np.array([self._episode_start]), deterministic=True
+        )
+        self._episode_start = False
         return self.adapter.action(np.asarray(action, dtype=np.float64))

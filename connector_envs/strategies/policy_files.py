@@ -48,6 +48,10 @@ class ObservationStats:
     epsilon: float
     count: float = 0.0  # observations the running statistics have seen
 
+    def head(self, n: int) -> ObservationStats:
+        """The statistics of the first ``n`` observation columns (an asymmetric policy's actor inputs)."""
+        return ObservationStats(self.mean[:n], self.var[:n], self.clip, self.epsilon, self.count)
+
     def normalize(self, x: np.ndarray) -> np.ndarray:
         return np.clip((x - self.mean) / np.sqrt(self.var + self.epsilon), -self.clip, self.clip).astype(
             np.float32
@@ -123,17 +127,8 @@ def run_config(model: Path) -> tuple[Path | None, dict[str, Any]]:
     return None, {}
 
 
-def load_policy(path: Path, algo: str | None = None, policy_kwargs: dict[str, Any] | None = None):
-    """The SB3 policy network of ``path`` (a ``model.zip``), rebuilt without unpickling anything.
-
-    ``algo`` (``"ppo"`` or ``"sac"``) and ``policy_kwargs`` come from the run's ``config.yml`` when there is
-    one; otherwise ``policy_kwargs`` from the zip's JSON when it is plain, and the algorithm from the
-    policy class's module name.
-
-    Raises:
-        UnsafePolicyFile: something needed is only in pickled form.
-        ValueError: the file is not an SB3 model of a known algorithm.
-    """
+def _read_model(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """An SB3 zip's JSON ``data`` and its policy state dict (tensors only)."""
     import torch
 
     with zipfile.ZipFile(path) as z:
@@ -142,6 +137,21 @@ def load_policy(path: Path, algo: str | None = None, policy_kwargs: dict[str, An
             raise ValueError(f"{path} is not an SB3 model (no data / policy.pth)")
         data = json.loads(z.read("data"))
         state = torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu", weights_only=True)
+    return data, state
+
+
+def load_policy(path: Path, algo: str | None = None, policy_kwargs: dict[str, Any] | None = None):
+    """The SB3 policy network of ``path`` (a ``model.zip``), rebuilt without unpickling anything.
+
+    ``algo`` (``"ppo"``, ``"sac"`` or ``"recurrent_ppo"``) and ``policy_kwargs`` come from the run's
+    ``config.yml`` when there is one; otherwise ``policy_kwargs`` from the zip's JSON when it is plain, and
+    the algorithm from the policy class's module name.
+
+    Raises:
+        UnsafePolicyFile: something needed is only in pickled form.
+        ValueError: the file is not an SB3 model of a known algorithm.
+    """
+    data, state = _read_model(path)
     if policy_kwargs is None:
         saved = data.get("policy_kwargs", {})
         if not isinstance(saved, dict) or ":serialized:" in saved:
@@ -152,15 +162,74 @@ def load_policy(path: Path, algo: str | None = None, policy_kwargs: dict[str, An
     policy_kwargs = dict(policy_kwargs)
     if algo is None:
         module = str(data.get("policy_class", {}).get("__module__", ""))
-        algo = "sac" if "sac" in module else "ppo" if "common.policies" in module else None
+        algo = (
+            "sac"
+            if "sac" in module
+            else "recurrent_ppo"
+            if "recurrent" in module
+            else "ppo"
+            if "common.policies" in module
+            else None
+        )
     obs_space, act_space = _space(data["observation_space"]), _space(data["action_space"])
     if algo == "ppo":
         from stable_baselines3.common.policies import ActorCriticPolicy as Policy
     elif algo == "sac":
         from stable_baselines3.sac.policies import SACPolicy as Policy
+    elif algo == "recurrent_ppo":
+        from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy as Policy
     else:
-        raise ValueError(f"{path}: unknown algorithm {algo!r}; valid: ppo, sac")
+        raise ValueError(f"{path}: unknown algorithm {algo!r}; valid: ppo, sac, recurrent_ppo")
     policy = Policy(obs_space, act_space, lambda _: 0.0, **policy_kwargs)
     policy.load_state_dict(state)
     policy.set_training_mode(False)
     return policy
+
+
+class Actor:
+    """The actor of an asymmetric PPO policy alone (:mod:`connector_envs.rl.privileged`): the policy MLP and
+    its action layer, whose input is the policy input and nothing else; the critic, the only part that saw
+    privileged state, is not rebuilt. ``predict`` is the deterministic action, like SB3's."""
+
+    def __init__(self, policy_net: Any, action_net: Any, inputs: int, action_space: Any):
+        self.policy_net, self.action_net = policy_net, action_net
+        self.inputs, self.action_space = inputs, action_space
+        self.observation_shape = (inputs,)
+
+    def predict(
+        self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic=True
+    ):
+        import torch
+
+        x = np.asarray(observation, dtype=np.float32)
+        if x.shape != self.observation_shape:
+            raise ValueError(f"the actor takes the policy input ({self.inputs} values), got shape {x.shape}")
+        if not deterministic:
+            raise ValueError("the actor alone acts deterministically (its mean action)")
+        with torch.no_grad():
+            mean = self.action_net(self.policy_net(torch.as_tensor(x)[None]))[0].numpy()
+        return np.clip(mean, self.action_space.low, self.action_space.high), None
+
+
+def load_actor(path: Path, actor_inputs: int, policy_kwargs: dict[str, Any] | None = None) -> Actor:
+    """The actor of an asymmetric PPO model at ``path`` (see :class:`Actor`), rebuilt without unpickling.
+
+    Raises:
+        ValueError: the weights do not fit an actor with ``actor_inputs`` inputs and ``policy_kwargs``.
+    """
+    from stable_baselines3.common.torch_layers import MlpExtractor
+    from torch import nn
+
+    data, state = _read_model(path)
+    kwargs = dict(policy_kwargs or {})
+    arch = kwargs.get("net_arch", [64, 64])
+    pi = arch.get("pi", []) if isinstance(arch, dict) else arch
+    if "activation_fn" in kwargs:
+        raise ValueError(f"{path}: an actor is rebuilt with SB3's default activation (Tanh) only")
+    act_space = _space(data["action_space"])
+    policy_net = MlpExtractor(actor_inputs, {"pi": pi, "vf": []}, nn.Tanh, "cpu").policy_net
+    action_net = nn.Linear(policy_net[-2].out_features if pi else actor_inputs, act_space.shape[0])
+    for module, prefix in ((policy_net, "mlp_extractor.policy_net."), (action_net, "action_net.")):
+        module.load_state_dict({k.removeprefix(prefix): v for k, v in state.items() if k.startswith(prefix)})
+        module.eval()
+    return Actor(policy_net, action_net, actor_inputs, act_space)

@@ -1,0 +1,48 @@
+"""Make the shipped policies (``policies/NAME/``, reachable as ``policy:NAME`` from an installed package)
+from the training runs under ``baselines/rl``: rerun after a pick changes.
+
+    python benchmarks/ship_policies.py
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from connector_envs.strategies.shipped import package_policy
+
+ROOT = Path(__file__).resolve().parent.parent
+RUNS = ROOT / "baselines" / "rl"
+#: name -> (the picked model of a run, what it is)
+SHIPPED = {
+    "plane-op9": (
+        "residual_grid_plane_op9_500k/checkpoints/model_300000_steps.zip",
+        "mortise-tenon: residual PPO on the Grid Search, trained on the simulation before its validity "
+        "fixes; on the fixed simulation no better than the Grid (docs/rl.md)",
+    ),
+    "plane-op1": (
+        "residual_grid_plane_op1_500k/checkpoints/model_400000_steps.zip",
+        "dowel: residual PPO on the Grid Search, trained on the simulation before its validity fixes; on "
+        "the fixed simulation worse than the Grid (docs/rl.md)",
+    ),
+    "shoe-shelf-op1": (
+        "timereward_grid_shoe_shelf_op1_500k/best_model.zip",
+        "screw: residual PPO on the Grid Search (steps-until-success reward), trained on the simulation "
+        "before its validity fixes; on the fixed simulation no better than the Grid (docs/rl.md)",
+    ),
+}
+
+
+def main() -> None:
+    root = ROOT / "policies"
+    for name, (model, description) in SHIPPED.items():
+        shutil.rmtree(root / name, ignore_errors=True)
+        out = package_policy(RUNS / model, name, root, description)
+        # the card names the source inside the repository, wherever the checkout lies
+        card = out.parent / "card.yml"
+        card.write_text(card.read_text().replace(str(ROOT) + "/", ""))
+        print(f"wrote {out.parent} ({sum(f.stat().st_size for f in out.parent.iterdir()) // 1024} KiB)")
+
+
+if __name__ == "__main__":
+    main()
