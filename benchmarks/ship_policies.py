@@ -30,6 +30,11 @@ SHIPPED = {
         "screw: residual PPO on the Grid Search (steps-until-success reward), trained on the simulation "
         "before its validity fixes; on the fixed simulation no better than the Grid (docs/rl.md)",
     ),
+    "lego-op7": (
+        "residual_hybrid_lego_op7_300k/checkpoints/model_100000_steps.zip",
+        "mortise-tenon (LEGO head onto the neck stud): residual PPO on the Force-Position Hybrid, trained on "
+        "the fixed simulation; beats the Hybrid on the protocol's trials, below the Spiral (docs/rl.md)",
+    ),
 }
 
 

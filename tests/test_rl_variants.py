@@ -18,6 +18,7 @@ from connector_envs.benchmark import TrialKey, env_seed, load_records, run_leade
 from connector_envs.cli import main
 from connector_envs.contract import OBS_SIZE, PUBLIC_INFO
 from connector_envs.env import AssemblyEnv
+from connector_envs.registry import ENV_IDS
 from connector_envs.rl.inputs import PolicyInputWrapper
 from connector_envs.rl.privileged import PRIVILEGED_KEYS, PRIVILEGED_SIZE
 from connector_envs.rl.train import ConfigError, train
@@ -188,14 +189,14 @@ def test_a_zero_residual_on_the_hybrid_is_exactly_the_hybrid():
 
 def test_shipped_policies_by_name_act_like_their_source_models(capsys):
     shipped = shipped_policies()
-    assert {"plane-op9", "plane-op1", "shoe-shelf-op1"} <= set(shipped)
+    assert {"plane-op9", "plane-op1", "shoe-shelf-op1", "lego-op7"} <= set(shipped)
     for name, model in shipped.items():
         card = yaml.safe_load((model.parent / "card.yml").read_text())
         source = TrainedPolicy(Path(__file__).resolve().parents[1] / card["source"])
         by_name = TrainedPolicy(name)
         assert by_name.inputs == source.inputs
         config = yaml.safe_load((model.parent / "config.yml").read_text())
-        task = {"Connector/Plane-v0": "plane", "Connector/ShoeShelf-v0": "shoe_shelf"}[config["env"]]
+        task = ENV_IDS[config["env"]]
         env = AssemblyEnv(task, operation=config["operation"])
         obs, info = env.reset(seed=10_000)
         source.reset(obs, info)
@@ -204,7 +205,7 @@ def test_shipped_policies_by_name_act_like_their_source_models(capsys):
             a = by_name.act(obs)
             np.testing.assert_array_equal(a, source.act(obs))
             obs, *_ = env.step(a)
-    with pytest.raises(FileNotFoundError, match="shipped: plane-op1, plane-op9"):
+    with pytest.raises(FileNotFoundError, match="shipped: lego-op7, plane-op1, plane-op9"):
         resolve_policy("plane-op99")
     assert main(["policies"]) == 0
     assert "plane-op9: Connector/Plane-v0 operation 9" in capsys.readouterr().out
@@ -216,3 +217,26 @@ def test_a_shipped_policy_runs_on_the_leaderboard_by_name(tmp_path):
     )
     (record,) = load_records(tmp_path / "trials.jsonl")
     assert record.strategy == "policy:plane-op9" and len(record.model_sha) == 16
+
+
+def test_a_policy_file_is_read_once_until_it_changes(tmp_path):
+    """A leaderboard makes a policy per trial: the network is shared while the file is the same, and a new
+    file at the same path is read again (its actions, not the old one's)."""
+    import os
+    import shutil
+
+    folder = tmp_path / "run"
+    shutil.copytree(resolve_policy("plane-op9").parent, folder)
+    model = folder / "model.zip"
+    first = TrainedPolicy(model)
+    assert TrainedPolicy(model).policy is first.policy
+    env = AssemblyEnv("plane", operation=9)
+    obs, info = env.reset(seed=10_000)
+    first.reset(obs, info)
+    before = first.act(obs)
+    shutil.copyfile(resolve_policy("plane-op1"), model)  # other weights, same inputs
+    os.utime(model, ns=(1, 1))  # a new version even on a coarse clock
+    second = TrainedPolicy(model)
+    assert second.policy is not first.policy
+    second.reset(obs, info)
+    assert not np.array_equal(second.act(obs), before)

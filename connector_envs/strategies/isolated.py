@@ -66,6 +66,11 @@ def make_strategy(name: str, seed: int) -> Any:
 
 
 def _serve(conn: Any) -> None:  # pragma: no cover - runs in the child process
+    # one observation at a time gains nothing from parallel math, and torch's default thread pool beside
+    # other busy processes costs ~10x per step (a learned policy: 14 ms -> 1.4 ms on 2 loaded cores); set
+    # before anything imports torch here
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
     strategy = None
     while True:
         try:

@@ -32,6 +32,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -140,6 +141,25 @@ class InputAdapter:
         return bool(self.base is not None and (self.base.inserted or screw_engaged(self.last_obs)))
 
 
+@lru_cache(maxsize=8)
+def _network(
+    model: Path, stats: Path | None, model_mtime_ns: int, stats_mtime_ns: int
+) -> tuple[Any, ObservationStats | None]:
+    """A saved model's network and observation statistics, read once per file version and process (a
+    leaderboard makes a policy per trial; the network is stateless, a recurrent one's memory is kept by
+    the :class:`TrainedPolicy`)."""
+    _, saved = run_config(model)
+    hyper = saved.get("hyperparams") or {}
+    inputs = PolicyInputs.from_dict(saved.get("inputs"))
+    normalization = ObservationStats.load(stats) if stats is not None else None
+    if inputs.privileged_critic:
+        # the actor alone, on the policy input: the critic's privileged columns are not rebuilt
+        n = OBS_SIZE + inputs.extra
+        actor = load_actor(model, n, hyper.get("policy_kwargs"))
+        return actor, normalization.head(n) if normalization is not None else None
+    return load_policy(model, saved.get("algo"), hyper.get("policy_kwargs")), normalization
+
+
 _CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
 
 
@@ -189,16 +209,13 @@ class TrainedPolicy:
                 f"{stats} is a pickle, which runs code when loaded; if you trust it, convert it once with "
                 f"`connector-envs convert-policy {stats.parent} --trust-pickle` (writes .npz)"
             )
-        self.stats = ObservationStats.load(stats) if stats is not None else None
-        hyper = saved.get("hyperparams") or {}
         self.inputs = PolicyInputs.from_dict(saved.get("inputs"))
-        if self.inputs.privileged_critic:
-            # the actor alone, on the policy input: the critic's privileged columns are not rebuilt
-            n = OBS_SIZE + self.inputs.extra
-            self.policy = load_actor(self.path, n, hyper.get("policy_kwargs"))
-            self.stats = self.stats.head(n) if self.stats is not None else None
-        else:
-            self.policy = load_policy(self.path, saved.get("algo"), hyper.get("policy_kwargs"))
+        self.policy, self.stats = _network(
+            self.path.resolve(),
+            stats.resolve() if stats is not None else None,
+            self.path.stat().st_mtime_ns,
+            stats.stat().st_mtime_ns if stats is not None else 0,
+        )
         self.adapter = InputAdapter(self.inputs, seed)
         self._started = False
         self._first: np.ndarray | None = None

@@ -1,0 +1,132 @@
+"""The RL results on the fixed simulation, written from the committed runs under ``baselines/rl`` into the
+``rl-fixed-results`` section of docs/rl.md, with their learning curves in docs/rl_fixed_curves.png.
+
+Per run: what it trained (base, critic, algorithm), steps and wall time (``progress.csv``), the pick on
+validation seeds (``selection/selected.yml``) and the protocol evaluation of the pick
+(``evaluation/paired.json``: 100 trials on seeds from 10 000, paired with the scripted strategies).
+A run that has not been selected or evaluated yet shows a dash there.
+
+    python benchmarks/rl_doc.py
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Any
+
+import yaml
+from docsection import write_section
+
+ROOT = Path(__file__).resolve().parent.parent
+RUNS = ROOT / "baselines" / "rl"
+#: The runs trained on the fixed simulation, in the order the docs discuss them.
+FIXED_RUNS = ("residual_hybrid_lego_op7_300k", "asym_residual_hybrid_lego_op7_300k", "ppo_asym_lego_op7_2m")
+COMPARED = ("hybrid", "grid", "spiral")
+
+
+def _progress(run: Path) -> list[dict[str, str]]:
+    path = run / "progress.csv"
+    return list(csv.DictReader(path.open())) if path.is_file() else []
+
+
+def _what(config: dict[str, Any]) -> str:
+    inputs = config.get("inputs") or {}
+    parts = [config["algo"].replace("_", " ").upper().replace("RECURRENT PPO", "recurrent PPO")]
+    parts.append(f"residual on {inputs['residual']}" if inputs.get("residual") else "no scripted base")
+    if inputs.get("privileged_critic"):
+        parts.append("asymmetric critic")
+    return ", ".join(parts)
+
+
+def row(name: str) -> dict[str, str] | None:
+    run = RUNS / name
+    if not (run / "config.yml").is_file():
+        return None
+    config = yaml.safe_load((run / "config.yml").read_text())
+    rows = _progress(run)
+    done = int(float(rows[-1]["time/total_timesteps"])) if rows else 0
+    wall = float(rows[-1]["time/time_elapsed"]) / 60 if rows else 0.0
+    out = {
+        "run": name,
+        "what": _what(config),
+        "task": f"{config['env'].removeprefix('Connector/').removesuffix('-v0')} {config['operation']}",
+        "training": f"{done / 1000:.0f} k steps, {wall:.0f} min"
+        + (f" (stopped; {int(config['steps']) // 1000} k asked)" if done < int(config["steps"]) else ""),
+        "pick": "-",
+        "protocol": "-",
+    }
+    selected = run / "selection" / "selected.yml"
+    if selected.is_file():
+        sel = yaml.safe_load(selected.read_text())
+        chosen = next(r for r in sel["rows"] if r["model"] == sel["selected"])
+        first, last = sel["seeds"]
+        label = "final" if chosen["final"] else f"{chosen['steps'] // 1000} k"
+        out["pick"] = (
+            f"{label} of {len(sel['rows'])} models: {chosen['success']:.2f} vs {sel['baseline']['name']} "
+            f"{sel['baseline']['success']:.2f} ({last - first + 1} trials each)"
+        )
+    paired = run / "evaluation" / "paired.json"
+    if paired.is_file():
+        comparisons = {c["b"]: c for c in json.loads(paired.read_text())}
+        first = next(iter(comparisons.values()))
+        cells = [f"**{first['a_successes'] / first['pairs']:.2f}**"] + [
+            f"{comparisons[s]['b_successes'] / comparisons[s]['pairs']:.2f} ({comparisons[s]['only_a']} / "
+            f"{comparisons[s]['only_b']}, p = {comparisons[s]['p_value']:.2g})"
+            for s in COMPARED
+            if s in comparisons
+        ]
+        out["protocol"] = " | ".join(cells)
+    return out
+
+
+def markdown(rows: list[dict[str, str]]) -> str:
+    lines = [
+        "| run | policy | operation | training | validation pick (seeds 9 000+) | protocol: policy solved | "
+        + " | ".join(f"{s} (only policy / only {s}, McNemar p)" for s in COMPARED)
+        + " |",
+        "|---|---|---|---|---|---|" + "---|" * len(COMPARED),
+    ]
+    for r in rows:
+        protocol = r["protocol"] if r["protocol"] != "-" else " | ".join(["-"] * (1 + len(COMPARED)))
+        lines.append(
+            f"| {r['run']} | {r['what']} | {r['task']} | {r['training']} | {r['pick']} | {protocol} |"
+        )
+    return "\n".join(lines)
+
+
+def plot(names: list[str], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    for name in names:
+        rows = _progress(RUNS / name)
+        pts = [
+            (float(r["time/total_timesteps"]), float(r["eval/success_rate"]))
+            for r in rows
+            if r.get("eval/success_rate")
+        ]
+        if pts:
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, label=name)
+    ax.set(xlabel="training steps", ylabel="evaluation callback success", ylim=(-0.02, 1.02))
+    ax.set_title("fixed simulation: callback evaluations (20 episodes, seeds below 10 000)", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    rows = [r for r in (row(n) for n in FIXED_RUNS) if r is not None]
+    text = markdown(rows)
+    print(text)
+    write_section(ROOT / "docs" / "rl.md", "rl-fixed-results", text)
+    plot([r["run"] for r in rows], ROOT / "docs" / "rl_fixed_curves.png")
+
+
+if __name__ == "__main__":
+    main()
