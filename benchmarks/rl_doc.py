@@ -1,7 +1,9 @@
 """The RL results on the fixed simulation, written from the committed runs under ``baselines/rl`` into the
 ``rl-fixed-results`` section of docs/rl.md, with their learning curves in docs/rl_fixed_curves.png.
 
-Per run: what it trained (base, critic, algorithm), steps and wall time (``progress.csv``), the pick on
+Per run: what it trained (base, critic, algorithm), steps and wall time (``progress.csv``), how much of
+the return's variance its critic explained over the second half of training (SB3's
+``train/explained_variance``: the asymmetric critic's point), the pick on
 validation seeds (``selection/selected.yml``) and the protocol evaluation of the pick
 (``evaluation/paired.json``: 100 trials on seeds from 10 000, paired with the scripted strategies).
 A run that has not been selected or evaluated yet shows a dash there.
@@ -22,7 +24,13 @@ from docsection import write_section
 ROOT = Path(__file__).resolve().parent.parent
 RUNS = ROOT / "baselines" / "rl"
 #: The runs trained on the fixed simulation, in the order the docs discuss them.
-FIXED_RUNS = ("residual_hybrid_lego_op7_300k", "asym_residual_hybrid_lego_op7_300k", "ppo_asym_lego_op7_2m")
+FIXED_RUNS = (
+    "residual_hybrid_lego_op7_300k",
+    "residual_hybrid_lego_op7_300k_seed1",
+    "asym_residual_hybrid_lego_op7_300k",
+    "lstm_residual_hybrid_lego_op7_150k",
+    "ppo_asym_lego_op7_2m",
+)
 COMPARED = ("hybrid", "grid", "spiral")
 
 
@@ -48,8 +56,11 @@ def row(name: str) -> dict[str, str] | None:
     rows = _progress(run)
     done = int(float(rows[-1]["time/total_timesteps"])) if rows else 0
     wall = float(rows[-1]["time/time_elapsed"]) / 60 if rows else 0.0
+    explained = [float(r["train/explained_variance"]) for r in rows if r.get("train/explained_variance")]
+    half = explained[len(explained) // 2 :]
     out = {
         "run": name,
+        "critic": f"{sum(half) / len(half):.2f}" if half else "-",
         "what": _what(config),
         "task": f"{config['env'].removeprefix('Connector/').removesuffix('-v0')} {config['operation']}",
         "training": f"{done / 1000:.0f} k steps, {wall:.0f} min"
@@ -83,15 +94,16 @@ def row(name: str) -> dict[str, str] | None:
 
 def markdown(rows: list[dict[str, str]]) -> str:
     lines = [
-        "| run | policy | operation | training | validation pick (seeds 9 000+) | protocol: policy solved | "
+        "| run | policy | operation | training | critic's explained variance (second half) | "
+        "validation pick (seeds 9 000+) | protocol: policy | "
         + " | ".join(f"{s} (only policy / only {s}, McNemar p)" for s in COMPARED)
         + " |",
-        "|---|---|---|---|---|---|" + "---|" * len(COMPARED),
+        "|---|---|---|---|---|---|---|" + "---|" * len(COMPARED),
     ]
     for r in rows:
         protocol = r["protocol"] if r["protocol"] != "-" else " | ".join(["-"] * (1 + len(COMPARED)))
         lines.append(
-            f"| {r['run']} | {r['what']} | {r['task']} | {r['training']} | {r['pick']} | {protocol} |"
+            f"| {r['run']} | {r['what']} | {r['task']} | {r['training']} | {r['critic']} | {r['pick']} | {protocol} |"
         )
     return "\n".join(lines)
 
