@@ -120,6 +120,13 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     from .benchmark.leaderboard import settings_for
 
     out = Path(args.out)
+    if args.compact:
+        from .benchmark.records import compact_records
+
+        kept, moved = compact_records(out / "trials.jsonl")
+        print(f"kept {kept} current records in {out}/trials.jsonl; moved {moved} lines to trials.stale.jsonl")
+        if not args.report_only:
+            return 0
     chosen = settings_for(
         out,
         tasks=[_task_name(t) for t in args.tasks] if args.tasks else None,
@@ -494,6 +501,12 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument("--out", default="out/leaderboard", help="output folder (a rerun resumes it)")
     lb.add_argument(
         "--report-only", action="store_true", help="run nothing: aggregate the trials already in --out"
+    )
+    lb.add_argument(
+        "--compact",
+        action="store_true",
+        help="run nothing: keep only the current records in --out/trials.jsonl (each trial once, this simulation "
+        "and strategy version), moving the rest to trials.stale.jsonl; with --report-only, then rebuild the tables",
     )
     lb.add_argument(
         "--reference",

@@ -147,3 +147,29 @@ def test_view_watches_a_strategy_through_the_protocols_boundary(monkeypatch, cap
     assert main(["view", "plane", "--operation", "1", "--strategy", "spiral"]) == 0
     printed = capsys.readouterr().out
     assert printed.startswith("spiral: success") and 1 < Window.synced  # one sync per step, then closed
+
+
+def test_compact_keeps_the_current_records_and_moves_the_rest_beside_them(tmp_path, capsys):
+    """``leaderboard --compact``: stale versions, duplicates and broken lines leave trials.jsonl for
+    trials.stale.jsonl (nothing is lost), and the tables built from the compacted file are unchanged."""
+    from connector_envs.benchmark import load_records
+
+    out = tmp_path / "lb"
+    assert (
+        main(["leaderboard", "--tasks", "chair", "--strategies", "grid", "--trials", "1", "--out", str(out)])
+        == 0
+    )
+    path = out / "trials.jsonl"
+    current = path.read_text().splitlines()
+    stale = json.dumps({**json.loads(current[0]), "model_sha": "scripted-1"})
+    path.write_text("\n".join([stale, *current, current[0], '{"cut short']) + "\n")
+    before = (out / "leaderboard.md").read_text()
+    assert main(["leaderboard", "--compact", "--report-only", "--out", str(out)]) == 0
+    assert f"kept {len(current)} current records" in capsys.readouterr().out
+    assert path.read_text().splitlines() == current
+    moved = (out / "trials.stale.jsonl").read_text().splitlines()
+    assert moved == [stale, current[0], '{"cut short']
+    assert (out / "leaderboard.md").read_text() == before
+    assert len(load_records(path)) == len(current) == 22  # one per chair operation
+    assert main(["leaderboard", "--compact", "--out", str(out)]) == 0  # again: nothing left to move
+    assert (out / "trials.stale.jsonl").read_text().splitlines() == moved

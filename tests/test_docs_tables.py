@@ -29,9 +29,8 @@ def test_the_headroom_table_is_the_full_protocols():
 
 @pytest.mark.parametrize("failures", [0, 4, 5])
 def test_the_smallest_reachable_p_is_the_exact_mcnemar_of_all_discordant_pairs(failures):
-    from scipy.stats import binomtest
-
     import rl_headroom
+    from scipy.stats import binomtest
 
     expected = binomtest(failures, failures, 0.5).pvalue if failures else 1.0
     assert rl_headroom.best_p(failures) == pytest.approx(expected)

@@ -130,6 +130,37 @@ def is_current(record: TrialRecord, fingerprints: dict[str, str] | None = None) 
     return record.sim_version == SIMULATION_VERSION and record.model_sha == want
 
 
+def compact_records(path: Path) -> tuple[int, int]:
+    """Keep in ``path`` (a ``trials.jsonl``) only the current records (:func:`is_current`), each trial once,
+    and move every other line (records of an older simulation or strategy version, duplicates, lines that
+    are no record) to ``trials.stale.jsonl`` beside it (appended: nothing is lost). Returns (kept, moved).
+
+    Raises:
+        FileNotFoundError: no file at ``path``.
+    """
+    if not path.is_file():
+        raise FileNotFoundError(f"no trial records at {path}")
+    kept, moved, seen = [], [], set()
+    fingerprints: dict[str, str] = {}
+    for line in read_lines(path):
+        record, _ = check_record(line)
+        if record is not None and record.strategy not in fingerprints:
+            fingerprints[record.strategy] = model_fingerprint(record.strategy)
+        version = (record.key, record.perturbation) if record else None
+        if record is not None and version not in seen and is_current(record, fingerprints):
+            seen.add(version)
+            kept.append(line)
+        else:
+            moved.append(line)
+    if moved:
+        with path.with_name("trials.stale.jsonl").open("a", encoding="utf-8") as stale:
+            stale.write("".join(f"{line}\n" for line in moved))
+        tmp = path.with_suffix(".compact.tmp")
+        tmp.write_text("".join(f"{line}\n" for line in kept), encoding="utf-8")
+        tmp.replace(path)  # atomic: an interruption leaves the old file or the new one
+    return len(kept), len(moved)
+
+
 def model_fingerprint(strategy: str) -> str:
     """Which version of a strategy made a record: for ``policy:PATH`` (or a shipped policy's name) the first
     16 hex digits of the sha256 of its saved model (``""`` for a missing file), for a scripted strategy
