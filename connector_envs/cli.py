@@ -224,6 +224,7 @@ def _train_cmd(args: argparse.Namespace) -> int:
         n_eval=args.eval_episodes,
         vec=args.vec,
         residual=args.residual,
+        torch_threads=args.torch_threads,
     )
     print(f"wrote {path} (+ progress.csv, learning_curve.png, checkpoints/)")
     return 0
@@ -516,12 +517,14 @@ def build_parser() -> argparse.ArgumentParser:
     _add_reuse_argument(lb)
     lb.set_defaults(func=_leaderboard_cmd)
 
-    tr = sub.add_parser("train", help="train an RL policy (PPO or SAC) on one operation (needs the rl extra)")
+    tr = sub.add_parser(
+        "train", help="train an RL policy (PPO, SAC or recurrent PPO) on one operation (needs the rl extra)"
+    )
     tr.add_argument(
         "--env", required=True, help="a task or its Gymnasium id, e.g. plane or Connector/Plane-v0"
     )
     tr.add_argument("--operation", type=int, required=True, help="operation number (from 0)")
-    tr.add_argument("--algo", default="ppo", help="ppo or sac")
+    tr.add_argument("--algo", default="ppo", help="ppo, sac or recurrent_ppo (sb3-contrib)")
     tr.add_argument("--steps", type=int, default=200_000)
     tr.add_argument("--seed", type=int, default=0)
     tr.add_argument("--hyperparams", help="YAML file (default: connector_envs/rl/hyperparams.yml)")
@@ -534,6 +537,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--residual",
         choices=("random", "grid", "hybrid"),
         help="train a correction of this scripted strategy's actions (residual RL) instead of a policy alone",
+    )
+    tr.add_argument(
+        "--torch-threads",
+        type=int,
+        default=1,
+        help="torch's threads (the envs step in the same process: more threads contend for the cores)",
     )
     tr.add_argument("--out", default="out/train")
     tr.set_defaults(func=_train_cmd)

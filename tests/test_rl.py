@@ -422,6 +422,8 @@ def test_non_utf8_hyperparameters_and_zero_steps_are_refused(tmp_path):
         load_hyperparams("ppo", "Connector/Plane-v0", path)
     with pytest.raises(ConfigError, match="steps must be a whole number >= 1"):
         train("Connector/Plane-v0", 0, steps=0, out=tmp_path / "x", progress=False)
+    with pytest.raises(ConfigError, match="torch_threads must be a whole number >= 1"):
+        train("Connector/Plane-v0", 0, steps=10, out=tmp_path / "x", progress=False, torch_threads=0)
     assert not (tmp_path / "x").exists()  # nothing written
 
 

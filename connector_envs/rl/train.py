@@ -288,6 +288,7 @@ def train(
     vec: str = "dummy",
     progress: bool = True,
     residual: str | None = None,
+    torch_threads: int = 1,
 ) -> Path:
     """Train and save ``out/model.zip`` (+ ``vecnormalize.npz``, ``progress.csv``, ``learning_curve.png``,
     ``config.yml`` with the :class:`PolicyInputs` that evaluation rebuilds).
@@ -295,6 +296,9 @@ def train(
     Args:
         residual: a scripted strategy (``grid``, ``hybrid``, ``random``) whose actions the policy corrects
             (:mod:`connector_envs.strategies.learned`); ``None`` trains the policy on its own.
+        torch_threads: torch's threads for this process. 1 by default: the networks are small and the
+            envs step in this same process, so more threads only contend for the cores (measured here, two
+            runs side by side on 2 cores: 80 -> 500 env steps/s each for PPO, 40 -> 270 for recurrent PPO).
 
     Returns:
         The path of the saved model.
@@ -306,6 +310,8 @@ def train(
         raise ConfigError(f"unknown env {env_id!r}; valid: {', '.join(ENV_IDS)}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ConfigError(f"steps must be a whole number >= 1, got {steps!r}")
+    if isinstance(torch_threads, bool) or not isinstance(torch_threads, int) or torch_threads < 1:
+        raise ConfigError(f"torch_threads must be a whole number >= 1, got {torch_threads!r}")
     params = load_hyperparams(algo, env_id, hyperparams, residual=residual is not None)
     cls = _algo_class(algo)
     n_envs = int(params.pop("n_envs", 1))
@@ -329,6 +335,9 @@ def train(
         raise ConfigError(
             f"privileged_critic needs algo ppo with policy MlpPolicy, got {algo} with {params.get('policy')}"
         )
+    import torch
+
+    torch.set_num_threads(torch_threads)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     env = make_vec_env(env_id, operation, n_envs, seed, vec, inputs, env_kwargs)
