@@ -373,20 +373,16 @@ def _view_cmd(args: argparse.Namespace) -> int:
         return 0
     import time
 
-    from .strategies import HideGroundTruth
+    from .strategies import Episode, HideGroundTruth
     from .strategies.isolated import make_strategy
 
-    hidden = HideGroundTruth(env)
-    strategy = make_strategy(args.strategy, args.seed)
-    obs, info = hidden.reset(seed=args.seed)
-    strategy.reset(obs, info)
+    episode = Episode(HideGroundTruth(env), make_strategy(args.strategy, args.seed), seed=args.seed)
     with viewer.launch_passive(env.model, env.data) as window:
-        done = False
-        while window.is_running() and not done:
-            obs, _, terminated, truncated, info = hidden.step(strategy.act(obs, info))
-            done = terminated or truncated
+        for _ in episode:
             window.sync()
             time.sleep(1.0 / env.metadata["render_fps"])
+            if not window.is_running():
+                break
         outcome = env.outcome()
         print(f"{args.strategy}: {'success' if outcome.success else 'failure'} ({outcome})")
         while window.is_running():  # until the user closes the window

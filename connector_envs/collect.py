@@ -20,6 +20,8 @@ from __future__ import annotations
 import json
 import os
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +31,7 @@ from tqdm import tqdm
 
 from .benchmark.seeds import FIRST_LEADERBOARD_SEED, env_seed
 from .registry import TASK_INFO
-from .strategies import HideGroundTruth
+from .strategies import Episode, HideGroundTruth
 from .strategies.isolated import make_strategy
 
 #: The file of per-episode ground truth beside the dataset.
@@ -46,6 +48,21 @@ def _numeric(info: dict[str, Any]) -> dict[str, np.ndarray]:
     return {
         k: np.asarray(v) for k, v in info.items() if isinstance(v, int | float) and not isinstance(v, bool)
     }
+
+
+@contextmanager
+def _datasets_path(out: Path) -> Iterator[None]:
+    """Minari reads where datasets live from ``MINARI_DATASETS_PATH``: set it to ``out`` for the block
+    only, so the caller's own setting is left as it was."""
+    before = os.environ.get("MINARI_DATASETS_PATH")
+    os.environ["MINARI_DATASETS_PATH"] = str(out.resolve())
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ["MINARI_DATASETS_PATH"]
+        else:
+            os.environ["MINARI_DATASETS_PATH"] = before
 
 
 def collect(
@@ -80,33 +97,29 @@ def collect(
         )
     name = name or dataset_id(task, operation, strategy)
     out = Path(out)
-    os.environ["MINARI_DATASETS_PATH"] = str(out.resolve())
-    if name in minari.list_local_datasets():
+    with _datasets_path(out):
+        taken = name in minari.list_local_datasets()
+    if taken:
         raise ValueError(f"{out} already holds a dataset {name!r}; delete it or choose another --name")
     env = gym.make(TASK_INFO[task].env_id, operation=operation, perturbation=perturbation)
     hidden = HideGroundTruth(env)
     buffers, truth = [], []
     for k in tqdm(range(episodes), desc=f"collect {strategy}", disable=not progress):
-        s = make_strategy(strategy, seed + k)
         reset_seed = env_seed(task, operation, seed + k)
-        obs, info = hidden.reset(seed=reset_seed)
-        s.reset(obs, info)
-        observations, actions, rewards, terminations, truncations = [obs], [], [], [], []
-        infos = {key: [value] for key, value in _numeric(info).items()}
-        done = False
-        while not done:
-            action = np.asarray(s.act(obs, info), dtype=np.float32)
-            obs, reward, terminated, truncated, info = hidden.step(action)
-            done = terminated or truncated
+        # float32 actions, as the dataset's action space stores them: the replay sends the same numbers
+        episode = Episode(hidden, make_strategy(strategy, seed + k), seed=reset_seed, action_dtype=np.float32)
+        observations, actions, rewards, terminations, truncations = [episode.obs], [], [], [], []
+        infos = {key: [value] for key, value in _numeric(episode.info).items()}
+        for step in episode:
             for store, value in (
-                (observations, obs),
-                (actions, action),
-                (rewards, float(reward)),
-                (terminations, terminated),
-                (truncations, truncated),
+                (observations, step.obs),
+                (actions, step.action),
+                (rewards, step.reward),
+                (terminations, step.terminated),
+                (truncations, step.truncated),
             ):
                 store.append(value)
-            for key, value in _numeric(info).items():
+            for key, value in _numeric(step.info).items():
                 infos[key].append(value)
         buffers.append(
             EpisodeBuffer(
@@ -133,7 +146,7 @@ def collect(
             }
         )
     op = env.unwrapped.current_operation
-    with warnings.catch_warnings():  # Minari asks for an e-mail address and an evaluation env
+    with _datasets_path(out), warnings.catch_warnings():  # Minari asks for an e-mail and an evaluation env
         warnings.simplefilter("ignore", UserWarning)
         dataset = minari.create_dataset_from_buffers(
             dataset_id=name,

@@ -121,19 +121,16 @@ def record_episode(
 
     from .benchmark.seeds import env_seed
     from .env import AssemblyEnv
-    from .strategies import HideGroundTruth
+    from .strategies import Episode, HideGroundTruth
     from .strategies.isolated import make_strategy
 
     env = AssemblyEnv(task, operation=operation, render_mode="rgb_array", width=width, height=height)
-    hidden = HideGroundTruth(env)
-    player = make_strategy(strategy, seed)
-    obs, info = hidden.reset(seed=env_seed(task, operation, seed))
-    player.reset(obs, info)
-    frames, done, k = [env.render()], False, 0
-    while not done:
-        obs, _, terminated, truncated, info = hidden.step(player.act(obs, info))
-        done, k = terminated or truncated, k + 1
-        if k % every == 0 or done:
+    episode = Episode(
+        HideGroundTruth(env), make_strategy(strategy, seed), seed=env_seed(task, operation, seed)
+    )
+    frames = [env.render()]
+    for step in episode:
+        if episode.steps % every == 0 or step.done:
             frames.append(env.render())
     success = env.outcome().success
     env.close()

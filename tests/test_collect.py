@@ -57,3 +57,15 @@ def test_collect_refuses_the_leaderboard_seeds_and_an_existing_dataset(tmp_path,
     assert "connector-envs/lego-figure-op4-random-v0" in capsys.readouterr().out
     assert main([*base, "--strategy", "random"]) == 2  # nothing overwritten
     assert "already holds" in capsys.readouterr().err
+
+
+def test_collect_leaves_the_callers_minari_path_as_it_was(tmp_path, monkeypatch):
+    import os
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "mine"))
+    folder = collect("plane", 1, "grid", 1, tmp_path / "out", progress=False)
+    assert folder.is_relative_to((tmp_path / "out").resolve())  # written where asked ...
+    assert os.environ["MINARI_DATASETS_PATH"] == str(tmp_path / "mine")  # ... and the setting restored
+    monkeypatch.delenv("MINARI_DATASETS_PATH")
+    collect("plane", 1, "grid", 1, tmp_path / "other", progress=False)
+    assert "MINARI_DATASETS_PATH" not in os.environ

@@ -3,7 +3,8 @@ keeps ground truth away from them, and the episode loop every caller uses."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import gymnasium as gym
@@ -11,7 +12,16 @@ import numpy as np
 
 from ..contract import ACTION_SIZE, MAX_TRANSLATION, MAX_YAW, PUBLIC_INFO, public
 
-__all__ = ["PUBLIC_INFO", "HideGroundTruth", "Strategy", "public", "run_episode", "screw_turn"]
+__all__ = [
+    "PUBLIC_INFO",
+    "Episode",
+    "HideGroundTruth",
+    "Step",
+    "Strategy",
+    "public",
+    "run_episode",
+    "screw_turn",
+]
 
 
 class Strategy(Protocol):
@@ -39,18 +49,62 @@ class HideGroundTruth(gym.Wrapper):
         return obs, reward, terminated, truncated, public(info)
 
 
+@dataclass(frozen=True)
+class Step:
+    """One control step of an :class:`Episode`: the action sent and what the env returned."""
+
+    action: Any
+    obs: np.ndarray
+    reward: float
+    terminated: bool
+    truncated: bool
+    info: dict[str, Any]
+
+    @property
+    def done(self) -> bool:
+        return bool(self.terminated or self.truncated)
+
+
+class Episode:
+    """One episode of ``strategy`` on ``env``, the loop every caller shares (the leaderboard's trials,
+    videos, demonstrations, the viewer): constructing it resets the env (``seed``) and the strategy;
+    iterating it steps until the episode ends or ``max_steps`` steps have run. ``obs`` and ``info`` are
+    the latest ones (the reset's before the first step). ``action_dtype`` casts each action before it is
+    sent (a dataset stores what the env got); ``None`` sends the strategy's action unchanged."""
+
+    def __init__(
+        self,
+        env: gym.Env,
+        strategy: Strategy,
+        seed: int | None = None,
+        max_steps: int | None = None,
+        action_dtype: Any = None,
+    ) -> None:
+        self.env, self.strategy, self.max_steps, self.action_dtype = env, strategy, max_steps, action_dtype
+        self.obs, self.info = env.reset(seed=seed)
+        strategy.reset(self.obs, self.info)
+        self.steps, self.done = 0, False
+
+    def __iter__(self) -> Iterator[Step]:
+        while not self.done and (self.max_steps is None or self.steps < self.max_steps):
+            action = self.strategy.act(self.obs, self.info)
+            if self.action_dtype is not None:
+                action = np.asarray(action, dtype=self.action_dtype)
+            obs, reward, terminated, truncated, info = self.env.step(action)
+            self.obs, self.info, self.steps = obs, info, self.steps + 1
+            step = Step(action, obs, float(reward), bool(terminated), bool(truncated), info)
+            self.done = step.done
+            yield step
+
+
 def run_episode(
     env: gym.Env, strategy: Strategy, seed: int | None = None, max_steps: int | None = None
 ) -> tuple[int, dict[str, Any]]:
     """Run one episode of ``strategy`` on ``env``; returns the number of steps and the last info."""
-    obs, info = env.reset(seed=seed)
-    strategy.reset(obs, info)
-    steps, done = 0, False
-    while not done and (max_steps is None or steps < max_steps):
-        obs, _, terminated, truncated, info = env.step(strategy.act(obs, info))
-        steps += 1
-        done = terminated or truncated
-    return steps, info
+    episode = Episode(env, strategy, seed=seed, max_steps=max_steps)
+    for _ in episode:
+        pass
+    return episode.steps, episode.info
 
 
 def screw_turn(pitch: float) -> np.ndarray:
