@@ -233,7 +233,9 @@ def _train_cmd(args: argparse.Namespace) -> int:
 def _select_cmd(args: argparse.Namespace) -> int:
     from .rl.select import select_checkpoint
 
-    result = select_checkpoint(args.run, args.episodes, args.workers, baseline=args.baseline)
+    result = select_checkpoint(
+        args.run, args.episodes, args.workers, baseline=args.baseline, from_step=args.from_step
+    )
     print("| training steps | validation success | median steps of successes |")
     print("|---|---|---|")
     for r in result["rows"]:
@@ -552,6 +554,12 @@ def build_parser() -> argparse.ArgumentParser:
     sel.add_argument("--workers", type=int, default=1)
     sel.add_argument(
         "--baseline", help="strategy run beside the models (default: the run's residual base, else grid)"
+    )
+    sel.add_argument(
+        "--from-step",
+        type=int,
+        default=0,
+        help="only the models saved at or after this training step (e.g. once a curriculum is complete)",
     )
     sel.set_defaults(func=_select_cmd)
 

@@ -374,6 +374,15 @@ def test_selection_runs_every_saved_model_on_validation_seeds_only(trained, tmp_
         select_checkpoint(tmp_path)
     with pytest.raises(ValueError, match="below the leaderboard's 10000"):
         select_checkpoint(trained.parent, episodes=1001)
+    # from_step: only the later models are candidates (the trials already run are reused)
+    last = max(steps)
+    later = select_checkpoint(trained.parent, episodes=2, progress=False, from_step=last)
+    assert [r["steps"] for r in later["rows"]] == [s for s in steps if s >= last] and later[
+        "from_step"
+    ] == last
+    assert len(later["rows"]) < len(result["rows"])
+    with pytest.raises(ValueError, match="saved at or after step"):
+        select_checkpoint(trained.parent, episodes=2, progress=False, from_step=last + 1)
 
 
 @pytest.mark.parametrize(

@@ -52,11 +52,14 @@ def select_checkpoint(
     workers: int = 1,
     baseline: str | None = None,
     progress: bool = True,
+    from_step: int = 0,
 ) -> dict[str, Any]:
     """Run every saved model of ``run`` (and ``baseline``: by default the residual base strategy of the
     run, else the Grid Search) on ``episodes`` validation seeds and pick the most successful model, the
     earliest of equals. Writes ``run/selection/`` (the trials, resumable, with
-    the leaderboard's tables), ``selection.csv``, ``selection.png`` and ``selected.yml``.
+    the leaderboard's tables), ``selection.csv``, ``selection.png`` and ``selected.yml``. ``from_step``
+    keeps only the models saved at or after that training step (a rule fixed before looking, e.g. once a
+    curriculum has reached the protocol's perturbation: fewer candidates also bias the pick less).
 
     Returns:
         ``{"selected": path, "rows": [{"steps", "final", "model", "success", "median_steps"}, ...],
@@ -64,10 +67,16 @@ def select_checkpoint(
 
     Raises:
         FileNotFoundError: not a training run, or no saved model in it.
-        ValueError: ``episodes`` < 1, or more than fit below the leaderboard's seeds.
+        ValueError: ``episodes`` < 1, or more than fit below the leaderboard's seeds, or no model saved
+            at or after ``from_step``.
     """
     run = Path(run)
-    models = run_models(run)
+    saved = run_models(run)
+    models = [(steps, path) for steps, path in saved if steps >= from_step]
+    if not models:
+        raise ValueError(
+            f"no model of {run} saved at or after step {from_step}; saved: {', '.join(str(s) for s, _ in saved)}"
+        )
     if not 1 <= episodes <= FIRST_LEADERBOARD_SEED - VALIDATION_SEED:
         raise ValueError(
             f"episodes must be in [1, {FIRST_LEADERBOARD_SEED - VALIDATION_SEED}] (validation seeds stay below "
@@ -114,6 +123,7 @@ def select_checkpoint(
         "rows": rows,
         "baseline": {"name": baseline, "success": base_success, "median_steps": base_median},
         "seeds": [seeds[0], seeds[-1]],
+        "from_step": from_step,
     }
     (out / "selection.csv").write_text(
         "steps,final,model,success,median_steps\n"
