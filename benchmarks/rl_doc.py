@@ -30,6 +30,7 @@ FIXED_RUNS = (
     "asym_residual_hybrid_lego_op7_300k",
     "lstm_residual_hybrid_lego_op7_150k",
     "ppo_asym_lego_op7_2m",
+    "ppo_xyz_asym_lego_op7_2m",
 )
 COMPARED = ("hybrid", "grid", "spiral")
 
@@ -45,6 +46,8 @@ def _what(config: dict[str, Any]) -> str:
     parts.append(f"residual on {inputs['residual']}" if inputs.get("residual") else "no scripted base")
     if inputs.get("privileged_critic"):
         parts.append("asymmetric critic")
+    if not inputs.get("residual") and list(inputs.get("controlled_axes", range(6))) == [0, 1, 2]:
+        parts.append("translation only")
     return ", ".join(parts)
 
 
@@ -75,7 +78,9 @@ def row(name: str) -> dict[str, str] | None:
         first, last = sel["seeds"]
         label = "final" if chosen["final"] else f"{chosen['steps'] // 1000} k"
         out["pick"] = (
-            f"{label} of {len(sel['rows'])} models: {chosen['success']:.2f} vs {sel['baseline']['name']} "
+            f"{label} of {len(sel['rows'])} models"
+            + (f" (saved from {sel['from_step'] // 1000} k)" if sel.get("from_step") else "")
+            + f": {chosen['success']:.2f} vs {sel['baseline']['name']} "
             f"{sel['baseline']['success']:.2f} ({last - first + 1} trials each)"
         )
     paired = run / "evaluation" / "paired.json"

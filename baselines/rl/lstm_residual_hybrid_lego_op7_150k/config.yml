@@ -1,0 +1,34 @@
+algo: recurrent_ppo
+env: Connector/LegoFigure-v0
+hyperparams:
+  batch_size: 1024
+  clip_range: 0.2
+  curriculum: null
+  ent_coef: 0.0
+  gae_lambda: 0.95
+  gamma: 0.99
+  learning_rate: 0.0003
+  n_envs: 2
+  n_epochs: 4
+  n_steps: 512
+  normalize: true
+  policy: MlpLstmPolicy
+  policy_kwargs:
+    log_std_init: -1.6
+    lstm_hidden_size: 128
+    net_arch:
+    - 128
+    - 128
+inputs:
+  controlled_axes:
+  - 0
+  - 1
+  - 2
+  privileged_critic: false
+  residual: hybrid
+  residual_scale: 0.5
+  residual_until_inserted: true
+  time_feature: true
+operation: 7
+seed: 0
+steps: 150000

@@ -1,0 +1,29 @@
+# the settings of this run; reproduce it with `connector-envs train --hyperparams` this file
+recurrent_ppo:
+  Connector/LegoFigure-v0:
+    batch_size: 1024
+    clip_range: 0.2
+    controlled_axes:
+    - 0
+    - 1
+    - 2
+    curriculum: null
+    ent_coef: 0.0
+    gae_lambda: 0.95
+    gamma: 0.99
+    learning_rate: 0.0003
+    n_envs: 2
+    n_epochs: 4
+    n_steps: 512
+    normalize: true
+    policy: MlpLstmPolicy
+    policy_kwargs:
+      log_std_init: -1.6
+      lstm_hidden_size: 128
+      net_arch:
+      - 128
+      - 128
+    privileged_critic: false
+    residual_scale: 0.5
+    residual_until_inserted: true
+    time_feature: true
