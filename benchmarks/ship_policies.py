@@ -41,6 +41,9 @@ SHIPPED = {
 def main() -> None:
     root = ROOT / "policies"
     for name, (model, description) in SHIPPED.items():
+        if not (RUNS / model).is_file():  # checkpoints are not committed unless picked: keep the package
+            print(f"kept {root / name}: its source {RUNS / model} is not in this checkout")
+            continue
         shutil.rmtree(root / name, ignore_errors=True)
         out = package_policy(RUNS / model, name, root, description)
         # the card names the source inside the repository, wherever the checkout lies

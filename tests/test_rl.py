@@ -55,6 +55,35 @@ def test_a_checkpoint_reloads_with_its_own_statistics_and_the_runs_inputs(traine
     assert best.stats is not None and best.stats.count < final.stats.count
 
 
+def test_a_model_without_its_observation_statistics_is_refused(trained, tmp_path):
+    """A network trained on normalised observations acts wrongly on raw ones: a checkpoint whose statistics
+    are not beside it is refused, not run unnormalised."""
+    import shutil
+
+    checkpoint = sorted((trained.parent / "checkpoints").glob("model_*_steps.zip"))[0]
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    shutil.copy(trained.parent / "config.yml", run)
+    shutil.copy(checkpoint, run / "checkpoints")
+    with pytest.raises(FileNotFoundError, match=r"normalised observations.*model_vecnormalize_"):
+        TrainedPolicy(run / "checkpoints" / checkpoint.name)
+    stats = checkpoint.with_name(checkpoint.name.replace("model_", "model_vecnormalize_")).with_suffix(".npz")
+    shutil.copy(stats, run / "checkpoints")  # positive control: with its statistics it loads
+    assert TrainedPolicy(run / "checkpoints" / checkpoint.name).stats is not None
+
+
+def test_every_committed_model_loads_with_its_statistics():
+    from pathlib import Path
+
+    models = sorted(Path("baselines/rl").glob("*/model.zip")) + sorted(
+        Path("baselines/rl").glob("*/checkpoints/model_*_steps.zip")
+    )
+    models += sorted(Path("baselines/rl").glob("*/best_model.zip"))
+    assert len(models) >= 20
+    for model in models:
+        assert TrainedPolicy(model).stats is not None, model
+
+
 def test_saved_policy_reloads_and_evaluates_deterministically(trained, tmp_path):
     policy = TrainedPolicy(trained)
     assert policy.stats is not None  # observation statistics came along
@@ -417,11 +446,15 @@ def test_every_shipped_hyperparameter_file_passes_the_checks():
 
     for algo in ("ppo", "sac"):  # the shipped defaults
         load_hyperparams(algo, "Connector/Plane-v0")
-    runs = sorted(Path("baselines/rl").glob("*/hyperparams.yml"))  # each committed run's own (PPO)
+    runs = sorted(Path("baselines/rl").glob("*/hyperparams.yml"))  # each committed run's own
     assert runs
+    algos = set()
     for f in runs:
-        (env_id,) = yaml.safe_load(f.read_text())["ppo"]
-        load_hyperparams("ppo", env_id, f)
+        ((algo, section),) = yaml.safe_load(f.read_text()).items()
+        (env_id,) = section
+        load_hyperparams(algo, env_id, f)
+        algos.add(algo)
+    assert {"ppo", "recurrent_ppo"} <= algos
 
 
 def test_non_utf8_hyperparameters_and_zero_steps_are_refused(tmp_path):

@@ -163,17 +163,23 @@ def _network(
 _CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
 
 
+def _stats_candidates(model: Path) -> list[Path]:
+    m = _CHECKPOINT.match(model.name)
+    if m:
+        return [model.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps")]
+    return [model.with_name(f"{model.stem}_vecnormalize"), model.parent / "vecnormalize"]
+
+
+def _stats_names(model: Path) -> str:
+    return " or ".join(f"{stem.name}.npz" for stem in _stats_candidates(model))
+
+
 def normalization_stats_for(model: Path) -> Path | None:
     """The observation statistics saved with ``model``: ``PREFIX_vecnormalize_N_steps.npz`` beside a
     checkpoint ``PREFIX_N_steps.zip``, ``best_model_vecnormalize.npz`` beside the evaluation callback's
     ``best_model.zip`` (the statistics it was evaluated with), otherwise the run's final
     ``vecnormalize.npz``; a legacy ``.pkl`` where no ``.npz`` is; None when there are none."""
-    m = _CHECKPOINT.match(model.name)
-    if m:
-        candidates = [model.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps")]
-    else:
-        candidates = [model.with_name(f"{model.stem}_vecnormalize"), model.parent / "vecnormalize"]
-    for stem in candidates:
+    for stem in _stats_candidates(model):
         for suffix in (".npz", ".pkl"):
             if stem.with_suffix(suffix).exists():
                 return stem.with_suffix(suffix)
@@ -192,7 +198,8 @@ class TrainedPolicy:
     read as tensors only.
 
     Raises:
-        FileNotFoundError: no file at ``path`` and no shipped policy of that name.
+        FileNotFoundError: no file at ``path`` and no shipped policy of that name, or a model trained on
+            normalised observations whose statistics are not beside it.
         UnsafePolicyFile: the statistics are a legacy pickle (convert them: ``connector-envs
             convert-policy RUN_DIR --trust-pickle``, for files you trust).
     """
@@ -204,6 +211,12 @@ class TrainedPolicy:
         self.name = f"policy:{path}"
         _, saved = run_config(self.path)
         stats = normalization_stats_for(self.path)
+        if stats is None and (saved.get("hyperparams") or {}).get("normalize"):
+            # the network was trained on normalised inputs: without its statistics it acts, wrongly
+            raise FileNotFoundError(
+                f"{self.path} was trained with normalised observations and its statistics are missing "
+                f"(looked for {_stats_names(self.path)} beside it)"
+            )
         if stats is not None and stats.suffix == ".pkl":
             raise UnsafePolicyFile(
                 f"{stats} is a pickle, which runs code when loaded; if you trust it, convert it once with "
