@@ -11,6 +11,7 @@ from pathlib import Path
 
 from .graph import GraphError, load_graph
 from .strategies.policy_files import UnsafePolicyFile
+from .strategies.search import STRATEGIES
 
 
 def _graph_path(value: str) -> Path:
@@ -533,7 +534,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--vec", choices=("dummy", "subproc"), default="dummy")
     tr.add_argument(
         "--residual",
-        choices=("random", "grid", "hybrid"),
+        choices=tuple(STRATEGIES),
         help="train a correction of this scripted strategy's actions (residual RL) instead of a policy alone",
     )
     tr.add_argument(

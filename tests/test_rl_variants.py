@@ -167,18 +167,19 @@ def test_a_recurrent_policy_carries_its_memory_and_forgets_it_at_reset(tmp_path,
     assert len(load_records(tmp_path / "lb" / "trials.jsonl")) == 2
 
 
-def test_a_zero_residual_on_the_hybrid_is_exactly_the_hybrid():
-    """The stronger base works as a residual base too: with a zero correction the trial is the Hybrid's."""
+@pytest.mark.parametrize("base", ["hybrid", "spiral"])
+def test_a_zero_residual_on_a_stronger_base_is_exactly_that_base(base):
+    """The stronger bases work as residual bases too: with a zero correction the trial is the base's."""
     seed = 10_001
     env = PolicyInputWrapper(
-        AssemblyEnv("plane", operation=11), PolicyInputs(time_feature=True, residual="hybrid"), seed=seed
+        AssemblyEnv("plane", operation=11), PolicyInputs(time_feature=True, residual=base), seed=seed
     )
     env.reset(seed=env_seed("plane", 11, seed))
     steps, done = 0, False
     while not done:
         _, _, terminated, truncated, _ = env.step(np.zeros(6))
         steps, done = steps + 1, terminated or truncated
-    ours, hybrid = env.unwrapped.outcome(), run_trial(TrialKey("plane", 11, "hybrid", seed))
+    ours, hybrid = env.unwrapped.outcome(), run_trial(TrialKey("plane", 11, base, seed))
     assert (steps, ours.success, ours.translation_error) == (
         hybrid.steps,
         hybrid.success,

@@ -7,7 +7,7 @@ Two optional additions to the env's 23-d observation:
 * a **time feature** (the fraction of the operation's step budget used): a memoryless MLP policy cannot
   search without knowing how long it has been searching; with it, a deterministic policy can follow a
   time-parameterised search pattern (Pardo et al., "Time Limits in Reinforcement Learning", 2018).
-* a **residual base**: a scripted strategy (``grid``, ``hybrid`` or ``random``) runs beside the policy, its
+* a **residual base**: a scripted strategy (``grid``, ``hybrid``, ``spiral`` or ``random``) runs beside the policy, its
   action is appended to the observation, and the policy's action is a correction added to it,
   ``clip(base + residual_scale * policy, -1, 1)`` (residual RL: Johannink et al. 2019, Silver et al.
   2018). With a zero policy output the result is exactly the base strategy. With
