@@ -30,7 +30,7 @@ FIXED_RUNS = (
     "asym_residual_hybrid_lego_op7_300k",
     "lstm_residual_hybrid_lego_op7_150k",
     "ppo_asym_lego_op7_2m",
-    "ppo_xyz_asym_lego_op7_2m",
+    "ppo_xyz_asym_lego_op7_600k",
 )
 COMPARED = ("hybrid", "grid", "spiral")
 

@@ -35,6 +35,12 @@ SHIPPED = {
         "mortise-tenon (LEGO head onto the neck stud): residual PPO on the Force-Position Hybrid, trained on "
         "the fixed simulation; beats the Hybrid on the protocol's trials, below the Spiral (docs/rl.md)",
     ),
+    "lego-op7-ppo": (
+        "ppo_xyz_asym_lego_op7_600k/checkpoints/model_450000_steps.zip",
+        "mortise-tenon (LEGO head onto the neck stud): PPO alone (no scripted base; asymmetric critic in "
+        "training), trained on the fixed simulation; 0.98 on the protocol's trials against the Hybrid's 0.76 "
+        "(docs/rl.md)",
+    ),
 }
 
 

@@ -190,7 +190,7 @@ def test_a_zero_residual_on_a_stronger_base_is_exactly_that_base(base):
 
 def test_shipped_policies_by_name_act_like_their_source_models(capsys):
     shipped = shipped_policies()
-    assert {"plane-op9", "plane-op1", "shoe-shelf-op1", "lego-op7"} <= set(shipped)
+    assert {"plane-op9", "plane-op1", "shoe-shelf-op1", "lego-op7", "lego-op7-ppo"} <= set(shipped)
     compared = 0
     for name, model in shipped.items():
         card = yaml.safe_load((model.parent / "card.yml").read_text())
@@ -211,8 +211,8 @@ def test_shipped_policies_by_name_act_like_their_source_models(capsys):
             a = by_name.act(obs)
             np.testing.assert_array_equal(a, source.act(obs))
             obs, *_ = env.step(a)
-    assert compared >= 3  # the three older picks are committed beside their runs
-    with pytest.raises(FileNotFoundError, match="shipped: lego-op7, plane-op1, plane-op9"):
+    assert compared >= 4  # the three older picks and lego-op7-ppo are committed beside their runs
+    with pytest.raises(FileNotFoundError, match="shipped: lego-op7, lego-op7-ppo, plane-op1, plane-op9"):
         resolve_policy("plane-op99")
     assert main(["policies"]) == 0
     assert "plane-op9: Connector/Plane-v0 operation 9" in capsys.readouterr().out
@@ -247,3 +247,40 @@ def test_a_policy_file_is_read_once_until_it_changes(tmp_path):
     assert second.policy is not first.policy
     second.reset(obs, info)
     assert not np.array_equal(second.act(obs), before)
+
+
+def _lateral_motion_before_contact(make, hide: bool, seeds: range) -> tuple[np.ndarray, np.ndarray]:
+    """For each seed: the held part's lateral motion from the start until the wrist first feels a contact
+    (|force| > 2 N; the sensor noise is 0.1 N), and the hidden offset (LEGO op 7)."""
+    from connector_envs.contract import OBS
+    from connector_envs.strategies import Episode, HideGroundTruth
+
+    env = AssemblyEnv("lego_figure", operation=7)
+    motion, offsets = [], []
+    for seed in seeds:
+        episode = Episode(HideGroundTruth(env) if hide else env, make(seed), seed=seed)
+        start = episode.obs[OBS.believed_error][:2].copy()
+        offsets.append(env.ground_truth().hidden_offset[:2].copy())
+        for step in episode:
+            if np.linalg.norm(step.obs[OBS.force]) > 2.0:
+                break
+        motion.append(episode.obs[OBS.believed_error][:2] - start)
+    return np.array(motion), np.array(offsets)
+
+
+def test_the_from_scratch_policy_finds_the_offset_by_touching_not_before():
+    """lego-op7-ppo solves LEGO op 7 in ~19 steps: its motion before the first contact must not point at
+    the hidden offset (it would be reading it from the observation). Positive control: the oracle, which
+    reads the ground truth, moves to the offset before it touches."""
+    from connector_envs.strategies import Oracle
+
+    seeds = range(9_500, 9_530)  # validation seeds
+    motion, offsets = _lateral_motion_before_contact(
+        lambda s: TrainedPolicy("lego-op7-ppo", seed=s), True, seeds
+    )
+    assert np.linalg.norm(offsets, axis=1).mean() > 1.5e-3  # offsets of the protocol's size (3 mm bound)
+    for axis in range(2):
+        assert abs(np.corrcoef(motion[:, axis], offsets[:, axis])[0, 1]) < 0.4
+    oracle_motion, oracle_offsets = _lateral_motion_before_contact(lambda s: Oracle(), False, seeds)
+    for axis in range(2):
+        assert np.corrcoef(oracle_motion[:, axis], oracle_offsets[:, axis])[0, 1] > 0.9
