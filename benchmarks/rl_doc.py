@@ -31,6 +31,7 @@ FIXED_RUNS = (
     "lstm_residual_hybrid_lego_op7_150k",
     "ppo_asym_lego_op7_2m",
     "ppo_xyz_asym_lego_op7_600k",
+    "ppo_xyz_asym_chair_op5_200k",
 )
 COMPARED = ("hybrid", "grid", "spiral")
 
