@@ -5,8 +5,10 @@ Per run: what it trained (base, critic, algorithm), steps and wall time (``progr
 the return's variance its critic explained over the second half of training (SB3's
 ``train/explained_variance``: the asymmetric critic's point), the pick on
 validation seeds (``selection/selected.yml``) and the protocol evaluation of the pick
-(``evaluation/paired.json``: 100 trials on seeds from 10 000, paired with the scripted strategies).
-A run that has not been selected or evaluated yet shows a dash there.
+(``evaluation/paired.json``: 100 trials on seeds from 10 000, paired with the scripted strategies, at
+the bound the run trained at: the protocol's 3 mm, or a variant's, named in the operation's cell).
+A run that has not been selected or evaluated yet shows a dash there. Further evaluations of a pick
+(``evaluation-*/``, e.g. more trials on the leaderboard's seeds) go into the ``rl-more-trials`` section.
 
     python benchmarks/rl_doc.py
 """
@@ -20,6 +22,9 @@ from typing import Any
 
 import yaml
 from docsection import write_section
+
+from connector_envs.config import EnvConfig
+from connector_envs.rl.select import trained_perturbation
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNS = ROOT / "baselines" / "rl"
@@ -49,6 +54,8 @@ def _what(config: dict[str, Any]) -> str:
         parts.append("asymmetric critic")
     if not inputs.get("residual") and list(inputs.get("controlled_axes", range(6))) == [0, 1, 2]:
         parts.append("translation only")
+    if inputs.get("turn_engaged_screw"):
+        parts.append("scripted turn once the screw engages")
     return ", ".join(parts)
 
 
@@ -62,11 +69,13 @@ def row(name: str) -> dict[str, str] | None:
     wall = float(rows[-1]["time/time_elapsed"]) / 60 if rows else 0.0
     explained = [float(r["train/explained_variance"]) for r in rows if r.get("train/explained_variance")]
     half = explained[len(explained) // 2 :]
+    bound = trained_perturbation(config)
+    variant = "" if bound == EnvConfig.perturbation else f" ({bound * 1000:g} mm bound)"
     out = {
         "run": name,
         "critic": f"{sum(half) / len(half):.2f}" if half else "-",
         "what": _what(config),
-        "task": f"{config['env'].removeprefix('Connector/').removesuffix('-v0')} {config['operation']}",
+        "task": f"{config['env'].removeprefix('Connector/').removesuffix('-v0')} {config['operation']}{variant}",
         "training": f"{done / 1000:.0f} k steps, {wall:.0f} min"
         + (f" (stopped; {int(config['steps']) // 1000} k asked)" if done < int(config["steps"]) else ""),
         "pick": "-",
@@ -86,22 +95,52 @@ def row(name: str) -> dict[str, str] | None:
         )
     paired = run / "evaluation" / "paired.json"
     if paired.is_file():
-        comparisons = {c["b"]: c for c in json.loads(paired.read_text())}
-        first = next(iter(comparisons.values()))
-        cells = [f"**{first['a_successes'] / first['pairs']:.2f}**"] + [
-            f"{comparisons[s]['b_successes'] / comparisons[s]['pairs']:.2f} ({comparisons[s]['only_a']} / "
-            f"{comparisons[s]['only_b']}, p = {comparisons[s]['p_value']:.2g})"
-            for s in COMPARED
-            if s in comparisons
-        ]
-        out["protocol"] = " | ".join(cells)
+        out["protocol"] = " | ".join(_paired_cells(paired, COMPARED))
     return out
+
+
+def _paired_cells(paired: Path, compared: tuple[str, ...]) -> list[str]:
+    """The policy's success rate, then each compared strategy's with the discordant pairs and exact p."""
+    comparisons = {c["b"]: c for c in json.loads(paired.read_text())}
+    first = next(iter(comparisons.values()))
+    return [f"**{first['a_successes'] / first['pairs']:.2f}**"] + [
+        f"{comparisons[s]['b_successes'] / comparisons[s]['pairs']:.2f} ({comparisons[s]['only_a']} / "
+        f"{comparisons[s]['only_b']}, p = {comparisons[s]['p_value']:.2g})"
+        if s in comparisons
+        else "-"
+        for s in compared
+    ]
+
+
+def more_trials() -> str:
+    """The further evaluations of the picks (``evaluation-*/`` of each run), one row each."""
+    lines = [
+        "| run | evaluation | operation | trials (seeds) | bound | policy | "
+        + " | ".join(f"{s} (only policy / only {s}, McNemar p)" for s in COMPARED)
+        + " |",
+        "|---|---|---|---|---|---|" + "---|" * len(COMPARED),
+    ]
+    for name in FIXED_RUNS:
+        for folder in sorted((RUNS / name).glob("evaluation-*")):
+            if not (folder / "paired.json").is_file():
+                continue
+            settings = json.loads((folder / "settings.json").read_text())
+            first, n = int(settings["seed"]), int(settings["trials"])
+            config = yaml.safe_load((RUNS / name / "config.yml").read_text())
+            task = f"{config['env'].removeprefix('Connector/').removesuffix('-v0')} {config['operation']}"
+            lines.append(
+                f"| {name} | {folder.name} | {task} | {n} ({first}-{first + n - 1}) | "
+                f"{settings['perturbation'] * 1000:g} mm | "
+                + " | ".join(_paired_cells(folder / "paired.json", COMPARED))
+                + " |"
+            )
+    return "\n".join(lines)
 
 
 def markdown(rows: list[dict[str, str]]) -> str:
     lines = [
         "| run | policy | operation | training | critic's explained variance (second half) | "
-        "validation pick (seeds 9 000+) | protocol: policy | "
+        "validation pick (seeds 9 000+) | evaluation (100 trials, seeds 10 000+): policy | "
         + " | ".join(f"{s} (only policy / only {s}, McNemar p)" for s in COMPARED)
         + " |",
         "|---|---|---|---|---|---|---|" + "---|" * len(COMPARED),
@@ -143,6 +182,9 @@ def main() -> None:
     text = markdown(rows)
     print(text)
     write_section(ROOT / "docs" / "rl.md", "rl-fixed-results", text)
+    extra = more_trials()
+    print(extra)
+    write_section(ROOT / "docs" / "rl.md", "rl-more-trials", extra)
     plot([r["run"] for r in rows], ROOT / "docs" / "rl_fixed_curves.png")
 
 

@@ -9,6 +9,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .config import EnvConfig
 from .graph import GraphError, load_graph
 from .strategies.policy_files import UnsafePolicyFile
 from .strategies.search import STRATEGIES
@@ -235,7 +236,12 @@ def _select_cmd(args: argparse.Namespace) -> int:
     from .rl.select import select_checkpoint
 
     result = select_checkpoint(
-        args.run, args.episodes, args.workers, baseline=args.baseline, from_step=args.from_step
+        args.run,
+        args.episodes,
+        args.workers,
+        baseline=args.baseline,
+        from_step=args.from_step,
+        perturbation=args.perturbation,
     )
     print("| training steps | validation success | median steps of successes |")
     print("|---|---|---|")
@@ -245,7 +251,7 @@ def _select_cmd(args: argparse.Namespace) -> int:
     base = result["baseline"]
     print(f"| {base['name']} | {base['success']:.2f} | {base['median_steps']} |")
     first, last = result["seeds"]
-    print(f"\nselected (seeds {first}-{last}): {result['selected']}")
+    print(f"\nselected (seeds {first}-{last}, {result['perturbation'] * 1000:g} mm): {result['selected']}")
     print(f"wrote {args.run}/selection/ (selection.csv, selection.png, selected.yml, trials)")
     return 0
 
@@ -276,12 +282,14 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
         else (run.name if run is not None else policy.stem)
         + ("" if policy.name == "model.zip" else f"-{policy.stem}")
     )
-    out = Path(args.out) if args.out else Path("out/evaluate") / name / f"{task}-op{args.operation}"
+    variant = "" if args.perturbation == EnvConfig.perturbation else f"-{args.perturbation * 1000:g}mm"
+    out = Path(args.out) if args.out else Path("out/evaluate") / name / f"{task}-op{args.operation}{variant}"
     board = run_leaderboard(
         out,
         tasks=[task],
         strategies=[f"policy:{args.policy}", *args.compare],
         trials=args.trials,
+        perturbation=args.perturbation,
         workers=args.workers,
         operations=[args.operation],
         reuse=args.reuse,
@@ -289,7 +297,11 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
     )
     print(markdown(board))
     if args.compare:
-        print(_paired_report(out, f"policy:{args.policy}", args.compare, task, args.operation))
+        print(
+            _paired_report(
+                out, f"policy:{args.policy}", args.compare, task, args.operation, args.perturbation
+            )
+        )
     written = "leaderboard.{json,csv,md,png}, trials.jsonl" + (", paired.{md,json}" if args.compare else "")
     if args.video:
         from .render import record_episode
@@ -303,7 +315,9 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
-def _paired_report(out: Path, policy: str, others: list[str], task: str, operation: int) -> str:
+def _paired_report(
+    out: Path, policy: str, others: list[str], task: str, operation: int, perturbation: float
+) -> str:
     """The policy against each compared strategy on the same trials (exact McNemar), also written to
     ``OUT/paired.md`` and ``OUT/paired.json``."""
     import json
@@ -316,7 +330,9 @@ def _paired_report(out: Path, policy: str, others: list[str], task: str, operati
     records = [
         r
         for r in load_records(out / "trials.jsonl")
-        if r.strategy in versions and is_current(r, versions) and (r.task, r.operation) == (task, operation)
+        if r.strategy in versions
+        and is_current(r, versions)
+        and (r.task, r.operation, r.perturbation) == (task, operation, perturbation)
     ]
     comparisons = [paired_comparison(records, policy, other) for other in others]
     text = paired_markdown(comparisons)
@@ -562,6 +578,11 @@ def build_parser() -> argparse.ArgumentParser:
         default=0,
         help="only the models saved at or after this training step (e.g. once a curriculum is complete)",
     )
+    sel.add_argument(
+        "--perturbation",
+        type=float,
+        help="hidden offset bound of the validation trials, m (default: the one the run trained at)",
+    )
     sel.set_defaults(func=_select_cmd)
 
     evp = sub.add_parser("evaluate", help="a trained policy under the leaderboard protocol")
@@ -590,7 +611,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=["grid"],
         help="strategies to run beside it; each is compared with the policy trial by trial (exact McNemar)",
     )
-    evp.add_argument("--out", help="output folder (default: out/evaluate/<run>/<task>-op<k>)")
+    evp.add_argument(
+        "--perturbation",
+        type=float,
+        default=EnvConfig.perturbation,
+        help="hidden offset bound, m (the protocol's 3 mm; another bound is a variant, e.g. the "
+        "sensitivity study's 0.005)",
+    )
+    evp.add_argument("--out", help="output folder (default: out/evaluate/<run>/<task>-op<k>[-<bound>mm])")
     _add_reuse_argument(evp)
     evp.set_defaults(func=_evaluate_cmd)
 

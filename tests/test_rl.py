@@ -283,6 +283,8 @@ def test_residual_policy_trains_and_evaluates_with_the_same_inputs(tmp_path):
         "residual_scale": 0.5,
         "controlled_axes": [0, 1, 2],
         "residual_until_inserted": True,
+        "turn_engaged_screw": False,
+        "search_box": 0.0,
         "privileged_critic": False,
     }
     assert saved["hyperparams"]["curriculum"] is None  # the residual entry of hyperparams.yml applied
@@ -494,3 +496,31 @@ def test_tensorboard_logging_writes_the_training_scalars(tmp_path):
     # positive control: without tensorboard_log no event file is written
     train("Connector/Plane-v0", 0, steps=64, out=tmp_path / "plain", eval_freq=10**6, progress=False)
     assert not list(tmp_path.rglob("plain/events.out.tfevents.*"))
+
+
+def test_a_variant_bound_is_validated_and_evaluated_at_that_bound(trained, tmp_path, monkeypatch, capsys):
+    """select validates at the bound the run trained at (its curriculum's end, else its env_kwargs) unless
+    told; evaluate runs the protocol's 3 mm unless told, and a variant goes into its own folder, its paired
+    comparison counting only that bound's trials."""
+    import json
+
+    from connector_envs.cli import main
+    from connector_envs.rl.select import select_checkpoint, trained_perturbation
+
+    assert trained_perturbation({"hyperparams": {"curriculum": {"end": 0.005}}}) == 0.005
+    assert trained_perturbation({"hyperparams": {"env_kwargs": {"perturbation": 0.004}}}) == 0.004
+    assert trained_perturbation({"hyperparams": {}}) == 0.003
+    result = select_checkpoint(trained.parent, episodes=1, progress=False, perturbation=0.005)
+    records = load_records(trained.parent / "selection" / "trials.jsonl")
+    assert result["perturbation"] == 0.005 and {r.perturbation for r in records} >= {0.005}
+    assert select_checkpoint(trained.parent, episodes=1, progress=False)["perturbation"] == 0.003
+    monkeypatch.chdir(tmp_path)
+    args = ["evaluate", "--policy", str(trained), "--env", "plane", "--operation", "0", "--trials", "1"]
+    assert main([*args, "--compare", "grid", "--in-process"]) == 0
+    assert main([*args, "--compare", "grid", "--in-process", "--perturbation", "0.005"]) == 0
+    base = tmp_path / "out" / "evaluate" / trained.parent.name
+    assert {r.perturbation for r in load_records(base / "plane-op0" / "trials.jsonl")} == {0.003}
+    variant = base / "plane-op0-5mm"
+    assert {r.perturbation for r in load_records(variant / "trials.jsonl")} == {0.005}
+    assert json.loads((variant / "paired.json").read_text())[0]["pairs"] == 1
+    assert "plane-op0-5mm/" in capsys.readouterr().out

@@ -284,3 +284,98 @@ def test_the_from_scratch_policy_finds_the_offset_by_touching_not_before():
     oracle_motion, oracle_offsets = _lateral_motion_before_contact(lambda s: Oracle(), False, seeds)
     for axis in range(2):
         assert np.corrcoef(oracle_motion[:, axis], oracle_offsets[:, axis])[0, 1] > 0.9
+
+
+def _handover_trial(inputs: PolicyInputs, seed: int, after_engaged: np.ndarray | None = None):
+    """Shoe shelf operation 1 (a screw) stepped one env step at a time through ``inputs``, as an evaluated
+    policy is: the policy's translation that of the oracle (the test gives it the ground truth: it checks
+    the hand-over, not a search) until the screw engages, then ``after_engaged`` (default: the same).
+    Returns (success, screw progress, the env's rewards, the step the screw engaged at, the actions the
+    env received once engaged)."""
+    from connector_envs.contract import screw_engaged
+    from connector_envs.strategies.learned import InputAdapter
+    from connector_envs.strategies.reference import Oracle
+
+    env = AssemblyEnv("shoe_shelf", operation=1)
+    obs, info = env.reset(seed=seed)
+    adapter, oracle = InputAdapter(inputs), Oracle()
+    adapter.reset(obs, info)
+    oracle.reset(obs, info)
+    done, rewards, engaged_at, engaged_actions = False, [], None, []
+    while not done:
+        engaged = screw_engaged(obs)
+        engaged_at = len(rewards) if engaged and engaged_at is None else engaged_at
+        policy = oracle.act(obs, info)[:3] if not engaged or after_engaged is None else after_engaged
+        action = adapter.action(policy)
+        obs, reward, terminated, truncated, info = env.step(action)
+        adapter.observe(obs)
+        rewards.append(reward)
+        if engaged:
+            engaged_actions.append(action)
+        done = terminated or truncated
+    return bool(info["is_success"]), float(info["screw_progress"]), rewards, engaged_at, engaged_actions
+
+
+HANDOVER = PolicyInputs(controlled_axes=(0, 1, 2), turn_engaged_screw=True)
+
+
+def test_an_engaged_screw_is_turned_home_by_the_scripted_turn_whatever_the_policy_says():
+    """turn_engaged_screw: a translation-only policy that puts the screw on its hole gets it driven home
+    (the action once engaged is the scripted turn, whatever the policy outputs); without the hand-over the
+    same policy engages the screw and never turns it (the positive control that the turn is needed)."""
+    from connector_envs.strategies.base import screw_turn
+
+    success, progress, _, engaged_at, actions = _handover_trial(HANDOVER, 9_500, np.ones(3, np.float32))
+    assert success and progress > 0.99 and engaged_at is not None
+    np.testing.assert_array_equal(np.array(actions), np.tile(screw_turn(0.0018), (len(actions), 1)))
+    success, progress, _, engaged_at, actions = _handover_trial(
+        PolicyInputs(controlled_axes=(0, 1, 2)), 9_500
+    )
+    assert not success and engaged_at is not None and progress < 0.2
+
+
+def test_in_training_the_scripted_turn_is_one_decision_with_the_turns_reward():
+    """The training wrapper runs the hand-over to the episode's end inside the step where the screw
+    engages: the policy makes only the decisions it has, and that step's reward is the env's rewards of
+    the same trial stepped one by one, discounted from that step on (the decision's discounted return is
+    unchanged)."""
+    from connector_envs.strategies.reference import Oracle
+
+    seed = 9_500
+    success, _, rewards, engaged_at, _ = _handover_trial(HANDOVER, seed)
+    gamma = 0.99
+    env = PolicyInputWrapper(AssemblyEnv("shoe_shelf", operation=1), HANDOVER, gamma=gamma)
+    obs, info = env.reset(seed=seed)
+    oracle = Oracle()
+    oracle.reset(obs[:OBS_SIZE], info)
+    done, got = False, []
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(oracle.act(obs[:OBS_SIZE], info)[:3])
+        got.append(reward)
+        done = terminated or truncated
+    assert success and info["is_success"] and len(got) == engaged_at
+    assert info["handover_steps"] == len(rewards) - engaged_at > 100
+    np.testing.assert_allclose(got[:-1], rewards[: engaged_at - 1])
+    turn = np.array(rewards[engaged_at - 1 :])
+    assert got[-1] == pytest.approx(float(np.sum(gamma ** np.arange(len(turn)) * turn)))
+
+
+def test_the_search_box_keeps_a_wandering_policy_within_the_bound_of_its_target():
+    """search_box = 1.5: a policy that pushes sideways every step stays within 1.5 x the perturbation
+    bound of its believed target (up to 1 mm more: the flange overshoots the servo's target); without the
+    box the same policy is centimetres off (the positive control). A negative box is refused."""
+    from connector_envs.contract import OBS
+
+    def farthest(inputs: PolicyInputs) -> float:
+        env = PolicyInputWrapper(AssemblyEnv("shoe_shelf", operation=4, perturbation=0.005), inputs)
+        obs, _ = env.reset(seed=9_001)
+        far = 0.0
+        for _ in range(60):
+            obs, *_ = env.step(np.array([1.0, -1.0, -0.2], np.float32))
+            far = max(far, float(np.abs(obs[OBS.believed_error][:2]).max()))
+        return far
+
+    assert farthest(PolicyInputs(controlled_axes=(0, 1, 2), search_box=1.5)) < 1.5 * 0.005 + 0.001
+    assert farthest(PolicyInputs(controlled_axes=(0, 1, 2))) > 0.05
+    with pytest.raises(ValueError, match="search_box"):
+        PolicyInputs(search_box=-1.0)

@@ -6,6 +6,9 @@
 #   residual_scale: with --residual STRATEGY, the env action is clip(base + residual_scale * policy);
 #   controlled_axes: the action components the policy sets (0-2 x, y, z; 3-4 roll, pitch; 5 yaw);
 #   residual_until_inserted: the correction stops once the base strategy has the part going in;
+#   turn_engaged_screw: once the held screw engages, the scripted turn drives it home (in training, one
+#     decision whose reward is the turn's, discounted);
+#   search_box: k > 0 keeps the believed lateral position within k x the perturbation bound of the target;
 #   env_kwargs: AssemblyEnv arguments for the training envs (the evaluation callback's too; the leaderboard
 #     protocol always evaluates in the default env), e.g. the reward's distance_weight and time_penalty.
 #   learning_rate: a number, or {start: a, end: b} for a linear schedule over the training.

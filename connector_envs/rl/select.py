@@ -19,6 +19,7 @@ import yaml
 
 from ..benchmark import FIRST_LEADERBOARD_SEED, VALIDATION_SEED, load_records, run_leaderboard
 from ..benchmark.records import is_current
+from ..config import EnvConfig
 from ..registry import ENV_IDS
 
 _STEPS = re.compile(r"model_(\d+)_steps\.zip$")
@@ -46,6 +47,15 @@ def run_models(run: Path) -> list[tuple[int, Path]]:
     return found
 
 
+def trained_perturbation(config: dict[str, Any]) -> float:
+    """The hidden offset bound (m) a run ended its training at (``config.yml``): its curriculum's end, else
+    its ``env_kwargs`` perturbation, else the env's default (the protocol's 3 mm)."""
+    hp = config.get("hyperparams") or {}
+    if hp.get("curriculum"):
+        return float(hp["curriculum"]["end"])
+    return float((hp.get("env_kwargs") or {}).get("perturbation", EnvConfig.perturbation))
+
+
 def select_checkpoint(
     run: str | Path,
     episodes: int = 50,
@@ -53,6 +63,7 @@ def select_checkpoint(
     baseline: str | None = None,
     progress: bool = True,
     from_step: int = 0,
+    perturbation: float | None = None,
 ) -> dict[str, Any]:
     """Run every saved model of ``run`` (and ``baseline``: by default the residual base strategy of the
     run, else the Grid Search) on ``episodes`` validation seeds and pick the most successful model, the
@@ -60,6 +71,8 @@ def select_checkpoint(
     the leaderboard's tables), ``selection.csv``, ``selection.png`` and ``selected.yml``. ``from_step``
     keeps only the models saved at or after that training step (a rule fixed before looking, e.g. once a
     curriculum has reached the protocol's perturbation: fewer candidates also bias the pick less).
+    ``perturbation`` is the hidden offset bound (m) of the validation trials, by default the one the run
+    trained at (:func:`trained_perturbation`).
 
     Returns:
         ``{"selected": path, "rows": [{"steps", "final", "model", "success", "median_steps"}, ...],
@@ -85,6 +98,7 @@ def select_checkpoint(
     config = yaml.safe_load((run / "config.yml").read_text())
     baseline = baseline or (config.get("inputs") or {}).get("residual") or "grid"
     task, operation = ENV_IDS[config["env"]], int(config["operation"])
+    bound = trained_perturbation(config) if perturbation is None else float(perturbation)
     names = [f"policy:{path}" for _, path in models]
     out = run / "selection"
     run_leaderboard(
@@ -92,6 +106,7 @@ def select_checkpoint(
         tasks=[task],
         strategies=[*names, baseline],
         trials=episodes,
+        perturbation=bound,
         workers=workers,
         seed=VALIDATION_SEED,
         operations=[operation],
@@ -101,7 +116,7 @@ def select_checkpoint(
     records = [
         r
         for r in load_records(out / "trials.jsonl")
-        if r.seed in seeds and r.operation == operation and is_current(r)
+        if r.seed in seeds and r.operation == operation and r.perturbation == bound and is_current(r)
     ]
 
     def summary(name: str) -> tuple[float, float | None]:
@@ -124,6 +139,7 @@ def select_checkpoint(
         "baseline": {"name": baseline, "success": base_success, "median_steps": base_median},
         "seeds": [seeds[0], seeds[-1]],
         "from_step": from_step,
+        "perturbation": bound,
     }
     (out / "selection.csv").write_text(
         "steps,final,model,success,median_steps\n"

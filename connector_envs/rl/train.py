@@ -169,14 +169,22 @@ def _check_env_kwargs(env_kwargs: Any) -> None:
 
 
 def _make_env(
-    env_id: str, operation: int, seed: int, rank: int, inputs: PolicyInputs, env_kwargs: dict[str, Any]
+    env_id: str,
+    operation: int,
+    seed: int,
+    rank: int,
+    inputs: PolicyInputs,
+    env_kwargs: dict[str, Any],
+    gamma: float,
 ) -> Any:
     def make():
         import gymnasium as gym
         from stable_baselines3.common.monitor import Monitor
 
         env_seed = seed + SEED_STRIDE * rank
-        inner = PolicyInputWrapper(gym.make(env_id, operation=operation, **env_kwargs), inputs, seed=env_seed)
+        inner = PolicyInputWrapper(
+            gym.make(env_id, operation=operation, **env_kwargs), inputs, seed=env_seed, gamma=gamma
+        )
         env = Monitor(inner, info_keywords=("is_success",))
         env.reset(seed=env_seed)
         return env
@@ -192,13 +200,15 @@ def make_vec_env(
     vec: str = "dummy",
     inputs: PolicyInputs | None = None,
     env_kwargs: dict[str, Any] | None = None,
+    gamma: float = 0.99,
 ) -> Any:
     """``n_envs`` copies of the single-operation env (made with ``env_kwargs``) seen through ``inputs``;
-    ``vec`` "dummy" (one process, the fastest here for small n: see docs/benchmarks.md) or "subproc"."""
+    ``vec`` "dummy" (one process, the fastest here for small n: see docs/benchmarks.md) or "subproc".
+    ``gamma`` is the training's discount (a scripted screw turn's rewards are discounted by it)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     fns = [
-        _make_env(env_id, operation, seed, i, inputs or PolicyInputs(), env_kwargs or {})
+        _make_env(env_id, operation, seed, i, inputs or PolicyInputs(), env_kwargs or {}, gamma)
         for i in range(n_envs)
     ]
     return SubprocVecEnv(fns) if vec == "subproc" else DummyVecEnv(fns)
@@ -340,8 +350,11 @@ def train(
     torch.set_num_threads(torch_threads)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    env = make_vec_env(env_id, operation, n_envs, seed, vec, inputs, env_kwargs)
-    eval_env = make_vec_env(env_id, operation, 1, EVAL_SEED_BASE + seed, inputs=inputs, env_kwargs=env_kwargs)
+    gamma = float(params.get("gamma", 0.99))  # SB3's default for every algorithm here
+    env = make_vec_env(env_id, operation, n_envs, seed, vec, inputs, env_kwargs, gamma)
+    eval_env = make_vec_env(
+        env_id, operation, 1, EVAL_SEED_BASE + seed, inputs=inputs, env_kwargs=env_kwargs, gamma=gamma
+    )
     if normalize:
         env = VecNormalize(env, norm_obs=True, norm_reward=True, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)

@@ -20,6 +20,7 @@ __all__ = [
     "Strategy",
     "public",
     "run_episode",
+    "screw_pitch",
     "screw_turn",
 ]
 
@@ -105,6 +106,15 @@ def run_episode(
     for _ in episode:
         pass
     return episode.steps, episode.info
+
+
+#: The pitch assumed where the public info gives none (the shipped tasks' screws: 1.8 mm).
+DEFAULT_SCREW_PITCH = 0.0018
+
+
+def screw_pitch(info: Mapping[str, Any]) -> float:
+    """The held screw's thread pitch (m) from the public info."""
+    return float(info.get("screw_pitch", 0.0) or DEFAULT_SCREW_PITCH)
 
 
 def screw_turn(pitch: float) -> np.ndarray:

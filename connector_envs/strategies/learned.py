@@ -15,6 +15,20 @@ Two optional additions to the env's 23-d observation:
   part went in (or a screw has engaged): the base then seats the part and turns the screw unchanged, so a
   correction learned for the search cannot push a part that is already seating off its tolerance.
 
+and one hand-over: with ``turn_engaged_screw`` the policy searches and inserts, and once the held screw's
+thread has caught (the observation's flag) the action is the scripted turn every scripted strategy uses
+(:func:`~connector_envs.strategies.base.screw_turn`: clockwise at full yaw, descending at the screw's pitch),
+as an industrial screwdriver spins once the screw is on its hole. The policy's output is ignored from then
+on, so a policy without a scripted base can be trained on translation alone for a screw operation.
+
+and one workspace limit: with ``search_box`` = k > 0 the lateral action is clipped so that the held
+attachment's believed position stays within k times the perturbation bound (public, as the scripted
+searches use it) of its target on each axis (up to ~0.6 mm more: the flange overshoots its servo
+target). The hole is within the bound of where it is believed to be, and a policy exploring from
+scratch otherwise wanders centimetres off and learns to slide past a part's edge, where the env's
+distance reward is higher (measured on shoe shelf operation 4 at a 5 mm bound: 35-45 mm off, 0 successes
+in 100 k steps).
+
 and one restriction of the action: ``controlled_axes``, the action components (0-2 translation x, y, z,
 3-4 roll, pitch, 5 yaw) the policy sets; the others are 0 (the base strategy's, for a residual policy).
 Exploring all six hurts: yaw noise of a few hundredths of a radian per step adds up over an episode past
@@ -38,7 +52,8 @@ from typing import Any
 
 import numpy as np
 
-from ..contract import OBS_SIZE, public, screw_engaged
+from ..contract import MAX_TRANSLATION, OBS, OBS_SIZE, public, screw_engaged
+from .base import screw_pitch, screw_turn
 from .policy_files import ObservationStats, UnsafePolicyFile, load_actor, load_policy, run_config
 from .search import STRATEGIES
 from .shipped import resolve_policy
@@ -53,6 +68,8 @@ class PolicyInputs:
     residual_scale: float = 0.5
     controlled_axes: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
     residual_until_inserted: bool = False
+    turn_engaged_screw: bool = False
+    search_box: float = 0.0
     #: training only: the critic also sees ground truth (:mod:`connector_envs.rl.privileged`); the actor,
     #: the only part that is saved for evaluation, never does
     privileged_critic: bool = False
@@ -62,6 +79,10 @@ class PolicyInputs:
         object.__setattr__(self, "time_feature", bool(self.time_feature))
         object.__setattr__(self, "privileged_critic", bool(self.privileged_critic))
         object.__setattr__(self, "residual_until_inserted", bool(self.residual_until_inserted))
+        object.__setattr__(self, "turn_engaged_screw", bool(self.turn_engaged_screw))
+        object.__setattr__(self, "search_box", float(self.search_box))
+        if not (np.isfinite(self.search_box) and self.search_box >= 0):
+            raise ValueError(f"search_box must be a finite number >= 0 (0: off), got {self.search_box!r}")
         object.__setattr__(self, "residual_scale", float(self.residual_scale))
         axes = tuple(int(a) for a in self.controlled_axes)
         if not axes or len(set(axes)) != len(axes) or not all(0 <= a < 6 for a in axes):
@@ -126,14 +147,30 @@ class InputAdapter:
         """The env action for the policy's output on the controlled axes (for a residual policy: the
         base's action plus the scaled correction)."""
         self.t += 1
+        if self.handing_over:
+            return screw_turn(screw_pitch(self.info))
         a = np.zeros(6)
         a[list(self.inputs.controlled_axes)] = np.clip(np.asarray(policy_action, dtype=np.float64), -1.0, 1.0)
         if self.inputs.residual:
             if self.inputs.residual_until_inserted and self.base_is_seating:
                 return self.base_action.copy()
             a = np.clip(self.base_action + self.inputs.residual_scale * a, -1.0, 1.0)
+        if self.inputs.search_box:
+            a[:2] = self._inside_box(a[:2])
+        if self.inputs.residual:
             self.base.executed(a)  # the base follows the servo target the env really gets
         return a
+
+    def _inside_box(self, lateral: np.ndarray) -> np.ndarray:
+        """The lateral action clipped so the believed position stays within the search box."""
+        half = self.inputs.search_box * float(self.info.get("perturbation", 0.0) or 0.0)
+        xy = np.asarray(self.last_obs[OBS.believed_error][:2], dtype=np.float64)
+        return np.clip(lateral, (-half - xy) / MAX_TRANSLATION, (half - xy) / MAX_TRANSLATION).clip(-1.0, 1.0)
+
+    @property
+    def handing_over(self) -> bool:
+        """``turn_engaged_screw`` and the held screw has engaged: the scripted turn acts, not the policy."""
+        return self.inputs.turn_engaged_screw and screw_engaged(self.last_obs)
 
     @property
     def base_is_seating(self) -> bool:

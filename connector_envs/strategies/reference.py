@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..contract import ACTION_SIZE, MAX_TILT, MAX_TRANSLATION, MAX_YAW, OBS, screw_engaged
-from .base import screw_turn
+from .base import DEFAULT_SCREW_PITCH, screw_pitch, screw_turn
 
 #: Hover height above the target before the final descent (m), and alignment needed to descend (m).
 HOVER = 0.003
@@ -74,11 +74,11 @@ class BelievedTarget:
     name = "blind"
     privileged = False
 
-    def __init__(self, seed: int = 0, pitch: float = 0.0018):
-        self.pitch = pitch
+    def __init__(self, seed: int = 0):
+        self.pitch = DEFAULT_SCREW_PITCH
 
     def reset(self, obs: np.ndarray, info: Mapping[str, Any]) -> None:
-        self.pitch = float(info.get("screw_pitch", 0.0) or self.pitch)
+        self.pitch = screw_pitch(info)
 
     def act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> np.ndarray:
         if screw_engaged(obs):

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..contract import ACTION_SIZE, MAX_TILT, MAX_TRANSLATION, OBS, screw_engaged
-from .base import screw_turn
+from .base import screw_pitch, screw_turn
 
 #: Each scripted strategy's version (its class's ``version``), in every record it makes (``model_sha``):
 #: bump a class's with any change of its behaviour, so that a resumed or reused leaderboard reruns that
@@ -156,7 +156,7 @@ class _Base:
         self.rng = np.random.default_rng(seed)
 
     def reset(self, obs: np.ndarray, info: Mapping[str, Any]) -> None:
-        self.pitch = float(info.get("screw_pitch", 0.0) or 0.0018)
+        self.pitch = screw_pitch(info)
         # A screw passes through its clearance hole before its thread catches (the engaged flag says when):
         # its depth is not the insertion test's.
         fastening = info.get("operation_stage") == "fastening"
