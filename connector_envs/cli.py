@@ -397,11 +397,10 @@ def _view_cmd(args: argparse.Namespace) -> int:
 
     episode = Episode(HideGroundTruth(env), make_strategy(args.strategy, args.seed), seed=args.seed)
     with viewer.launch_passive(env.model, env.data) as window:
-        for _ in episode:
+        steps = iter(episode)
+        while window.is_running() and next(steps, None) is not None:  # no step once the window is closed
             window.sync()
             time.sleep(1.0 / env.metadata["render_fps"])
-            if not window.is_running():
-                break
         outcome = env.outcome()
         print(f"{args.strategy}: {'success' if outcome.success else 'failure'} ({outcome})")
         while window.is_running():  # until the user closes the window

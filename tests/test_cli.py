@@ -173,3 +173,25 @@ def test_compact_keeps_the_current_records_and_moves_the_rest_beside_them(tmp_pa
     assert len(load_records(path)) == len(current) == 22  # one per chair operation
     assert main(["leaderboard", "--compact", "--out", str(out)]) == 0  # again: nothing left to move
     assert (out / "trials.stale.jsonl").read_text().splitlines() == moved
+
+
+def test_view_runs_no_step_once_the_window_is_closed(monkeypatch, capsys):
+    class Closed:  # a window the user closed before the first step
+        synced = 0
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def is_running(self):
+            return False
+
+        def sync(self):
+            Closed.synced += 1
+
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setattr("mujoco.viewer.launch_passive", lambda model, data: Closed())
+    assert main(["view", "plane", "--operation", "1", "--strategy", "spiral"]) == 0
+    assert capsys.readouterr().out.startswith("spiral: failure") and Closed.synced == 0
