@@ -1,5 +1,6 @@
 """A GIF of the protocol's first trial (seed 10 000, the trial ``evaluate --video`` records) for every
-shipped policy, into docs/rl_videos/NAME.gif; prints whether each episode succeeded.
+shipped policy, at the bound it was trained at, into docs/rl_videos/NAME.gif; prints whether each
+episode succeeded.
 
     MUJOCO_GL=egl python benchmarks/policy_videos.py
 """
@@ -32,6 +33,7 @@ def main() -> None:
             every=3,
             width=320,
             height=240,
+            perturbation=card["perturbation"],
         )
         print(
             f"wrote {path.relative_to(ROOT)} ({path.stat().st_size // 1024} KiB): {'success' if success else 'failure'}"

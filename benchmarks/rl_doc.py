@@ -24,7 +24,7 @@ import yaml
 from docsection import write_section
 
 from connector_envs.config import EnvConfig
-from connector_envs.rl.select import trained_perturbation
+from connector_envs.strategies.policy_files import trained_perturbation
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNS = ROOT / "baselines" / "rl"
@@ -37,6 +37,8 @@ FIXED_RUNS = (
     "ppo_asym_lego_op7_2m",
     "ppo_xyz_asym_lego_op7_600k",
     "ppo_xyz_asym_chair_op5_200k",
+    "ppo_xyz_asym_shoe_shelf_op4_5mm_300k",
+    "ppo_xyz_asym_shoe_shelf_op4_5mm_500k",
 )
 COMPARED = ("hybrid", "grid", "spiral")
 
@@ -77,7 +79,12 @@ def row(name: str) -> dict[str, str] | None:
         "what": _what(config),
         "task": f"{config['env'].removeprefix('Connector/').removesuffix('-v0')} {config['operation']}{variant}",
         "training": f"{done / 1000:.0f} k steps, {wall:.0f} min"
-        + (f" (stopped; {int(config['steps']) // 1000} k asked)" if done < int(config["steps"]) else ""),
+        + (f" (stopped; {int(config['steps']) // 1000} k asked)" if done < int(config["steps"]) else "")
+        + (
+            f" (resumed at {config['resumed_from']['steps'] / 1000:.0f} k: the minutes are the resumed part's)"
+            if config.get("resumed_from")
+            else ""
+        ),
         "pick": "-",
         "protocol": "-",
     }

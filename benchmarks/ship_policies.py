@@ -41,6 +41,18 @@ SHIPPED = {
         "training), trained on the fixed simulation; 0.98 on the protocol's trials against the Hybrid's 0.76 "
         "(docs/rl.md)",
     ),
+    "chair-op5-ppo": (
+        "ppo_xyz_asym_chair_op5_200k/checkpoints/model_100000_steps.zip",
+        "dowel (chair operation 5): PPO alone, translation only (asymmetric critic in training), trained on "
+        "the fixed simulation; 500 of 500 trials on the leaderboard's seeds against the Hybrid's 488 "
+        "(docs/rl.md)",
+    ),
+    "shoe-shelf-op4-ppo-5mm": (
+        "ppo_xyz_asym_shoe_shelf_op4_5mm_500k/checkpoints/model_400032_steps.zip",
+        "screw (shoe shelf operation 4) at the 5 mm variant's bound: PPO alone, translation only, the "
+        "scripted turn once the screw engages (asymmetric critic in training); 0.98 of 100 trials at 5 mm "
+        "against the Hybrid's 0.65 and the Spiral's 0.84 (docs/rl.md)",
+    ),
 }
 
 

@@ -227,6 +227,7 @@ def _train_cmd(args: argparse.Namespace) -> int:
         vec=args.vec,
         residual=args.residual,
         torch_threads=args.torch_threads,
+        resume_from=args.resume_from,
     )
     print(f"wrote {path} (+ progress.csv, learning_curve.png, checkpoints/)")
     return 0
@@ -308,7 +309,12 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
 
         policy_name = f"policy:{args.policy}"  # the protocol's first trial, as its record
         _, success = record_episode(
-            task, args.operation, policy_name, FIRST_LEADERBOARD_SEED, out / "video.gif"
+            task,
+            args.operation,
+            policy_name,
+            FIRST_LEADERBOARD_SEED,
+            out / "video.gif",
+            perturbation=args.perturbation,
         )
         written += f", video.gif (the first trial: {'success' if success else 'failure'})"
     print(f"wrote {out}/ ({written})")
@@ -557,6 +563,11 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=1,
         help="torch's threads (the envs step in the same process: more threads contend for the cores)",
+    )
+    tr.add_argument(
+        "--resume-from",
+        help="go on training a saved model (model.zip or a checkpoint) of an earlier run with the same "
+        "settings (pass its hyperparams.yml) up to --steps in all, into a new --out",
     )
     tr.add_argument("--out", default="out/train")
     tr.set_defaults(func=_train_cmd)

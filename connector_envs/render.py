@@ -112,11 +112,12 @@ def record_episode(
     every: int = 2,
     width: int = 480,
     height: int = 360,
+    perturbation: float = 0.003,
 ) -> tuple[Path, bool]:
     """A GIF of the protocol's trial ``seed`` of ``strategy`` (any name the leaderboard takes) on one
     operation: the same reset and strategy seeds as its trial record, run through ``HideGroundTruth``;
-    every ``every``-th control step is a frame, played at the control rate. Returns the path and whether
-    the episode succeeded."""
+    every ``every``-th control step is a frame, played at the control rate (``perturbation``: the hidden
+    offset bound, m, the protocol's by default). Returns the path and whether the episode succeeded."""
     from PIL import Image
 
     from .benchmark.seeds import env_seed
@@ -124,7 +125,14 @@ def record_episode(
     from .strategies import Episode, HideGroundTruth
     from .strategies.isolated import make_strategy
 
-    env = AssemblyEnv(task, operation=operation, render_mode="rgb_array", width=width, height=height)
+    env = AssemblyEnv(
+        task,
+        operation=operation,
+        perturbation=perturbation,
+        render_mode="rgb_array",
+        width=width,
+        height=height,
+    )
     episode = Episode(
         HideGroundTruth(env), make_strategy(strategy, seed), seed=env_seed(task, operation, seed)
     )

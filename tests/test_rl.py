@@ -505,7 +505,8 @@ def test_a_variant_bound_is_validated_and_evaluated_at_that_bound(trained, tmp_p
     import json
 
     from connector_envs.cli import main
-    from connector_envs.rl.select import select_checkpoint, trained_perturbation
+    from connector_envs.rl.select import select_checkpoint
+    from connector_envs.strategies.policy_files import trained_perturbation
 
     assert trained_perturbation({"hyperparams": {"curriculum": {"end": 0.005}}}) == 0.005
     assert trained_perturbation({"hyperparams": {"env_kwargs": {"perturbation": 0.004}}}) == 0.004
@@ -524,3 +525,50 @@ def test_a_variant_bound_is_validated_and_evaluated_at_that_bound(trained, tmp_p
     assert {r.perturbation for r in load_records(variant / "trials.jsonl")} == {0.005}
     assert json.loads((variant / "paired.json").read_text())[0]["pairs"] == 1
     assert "plane-op0-5mm/" in capsys.readouterr().out
+
+
+def test_a_run_goes_on_from_a_saved_model_into_a_new_folder(trained, tmp_path, monkeypatch):
+    """--resume-from: the new run starts from the saved model's weights, step count and observation
+    statistics (checked at the moment training starts), counts on to --steps in all, and says where it
+    came from; the earlier run is left as it was. A model of another kind of run is refused, and so is a
+    total that is not more than what was trained."""
+    import io
+    import json
+    import zipfile
+
+    import torch
+    from stable_baselines3 import PPO
+
+    from connector_envs.strategies.policy_files import ObservationStats
+
+    source_stats = ObservationStats.load(trained.parent / "vecnormalize.npz")
+    before = (trained.parent / "progress.csv").read_text()
+    seen = {}
+    learn = PPO.learn
+
+    def spy(self, *args, **kwargs):  # the model as training starts
+        seen["steps"] = self.num_timesteps
+        seen["weights"] = {k: v.clone() for k, v in self.policy.state_dict().items()}
+        seen["mean"] = self.get_vec_normalize_env().obs_rms.mean.copy()
+        return learn(self, *args, **kwargs)
+
+    monkeypatch.setattr(PPO, "learn", spy)
+    out = tmp_path / "more"
+    kw = {"eval_freq": 1024, "n_eval": 1, "progress": False, "resume_from": trained}
+    path = train("Connector/Plane-v0", 0, "ppo", steps=4096, out=out, **kw)
+    with zipfile.ZipFile(trained) as z:
+        done = json.loads(z.read("data"))["num_timesteps"]
+        weights = torch.load(io.BytesIO(z.read("policy.pth")), weights_only=True)
+    assert seen["steps"] == done >= 2048
+    for k, v in weights.items():
+        torch.testing.assert_close(seen["weights"][k], v)
+    np.testing.assert_allclose(seen["mean"], source_stats.mean)
+    config = yaml.safe_load((out / "config.yml").read_text())
+    assert config["resumed_from"] == {"model": str(trained), "steps": done} and config["steps"] == 4096
+    steps = [int(float(r["time/total_timesteps"])) for r in csv.DictReader((out / "progress.csv").open())]
+    assert steps[0] > done and steps[-1] >= 4096
+    assert (trained.parent / "progress.csv").read_text() == before and path == out / "model.zip"
+    with pytest.raises(ConfigError, match=r"another kind of run.*operation"):
+        train("Connector/Plane-v0", 1, "ppo", steps=4096, out=tmp_path / "x", **kw)
+    with pytest.raises(ConfigError, match=r"trained .* steps already"):
+        train("Connector/Plane-v0", 0, "ppo", steps=2048, out=tmp_path / "y", **kw)

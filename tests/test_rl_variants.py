@@ -24,7 +24,7 @@ from connector_envs.rl.privileged import PRIVILEGED_KEYS, PRIVILEGED_SIZE
 from connector_envs.rl.train import ConfigError, train
 from connector_envs.strategies.learned import PolicyInputs, TrainedPolicy
 from connector_envs.strategies.policy_files import Actor
-from connector_envs.strategies.shipped import resolve_policy, shipped_policies
+from connector_envs.strategies.shipped import policy_card, resolve_policy, shipped_policies
 
 SMALL = """
 ppo:
@@ -212,10 +212,13 @@ def test_shipped_policies_by_name_act_like_their_source_models(capsys):
             np.testing.assert_array_equal(a, source.act(obs))
             obs, *_ = env.step(a)
     assert compared >= 4  # the three older picks and lego-op7-ppo are committed beside their runs
-    with pytest.raises(FileNotFoundError, match="shipped: lego-op7, lego-op7-ppo, plane-op1, plane-op9"):
+    with pytest.raises(FileNotFoundError, match="shipped: chair-op5-ppo, lego-op7, lego-op7-ppo, plane-op1"):
         resolve_policy("plane-op99")
     assert main(["policies"]) == 0
     assert "plane-op9: Connector/Plane-v0 operation 9" in capsys.readouterr().out
+    # a policy trained at a variant's bound says so (its video and evaluations use it)
+    assert policy_card("shoe-shelf-op4-ppo-5mm")["perturbation"] == 0.005
+    assert policy_card("lego-op7-ppo")["perturbation"] == 0.003
 
 
 def test_a_shipped_policy_runs_on_the_leaderboard_by_name(tmp_path):
@@ -249,13 +252,15 @@ def test_a_policy_file_is_read_once_until_it_changes(tmp_path):
     assert not np.array_equal(second.act(obs), before)
 
 
-def _lateral_motion_before_contact(make, hide: bool, seeds: range) -> tuple[np.ndarray, np.ndarray]:
+def _lateral_motion_before_contact(
+    make, hide: bool, seeds: range, task: str = "lego_figure", operation: int = 7, bound: float = 0.003
+) -> tuple[np.ndarray, np.ndarray]:
     """For each seed: the held part's lateral motion from the start until the wrist first feels a contact
-    (|force| > 2 N; the sensor noise is 0.1 N), and the hidden offset (LEGO op 7)."""
+    (|force| > 2 N; the sensor noise is 0.1 N), and the hidden offset."""
     from connector_envs.contract import OBS
     from connector_envs.strategies import Episode, HideGroundTruth
 
-    env = AssemblyEnv("lego_figure", operation=7)
+    env = AssemblyEnv(task, operation=operation, perturbation=bound)
     motion, offsets = [], []
     for seed in seeds:
         episode = Episode(HideGroundTruth(env) if hide else env, make(seed), seed=seed)
@@ -268,20 +273,29 @@ def _lateral_motion_before_contact(make, hide: bool, seeds: range) -> tuple[np.n
     return np.array(motion), np.array(offsets)
 
 
-def test_the_from_scratch_policy_finds_the_offset_by_touching_not_before():
-    """lego-op7-ppo solves LEGO op 7 in ~19 steps: its motion before the first contact must not point at
-    the hidden offset (it would be reading it from the observation). Positive control: the oracle, which
-    reads the ground truth, moves to the offset before it touches."""
+@pytest.mark.parametrize(
+    ("policy", "task", "operation", "bound"),
+    [
+        ("lego-op7-ppo", "lego_figure", 7, 0.003),
+        ("shoe-shelf-op4-ppo-5mm", "shoe_shelf", 4, 0.005),
+    ],
+)
+def test_the_from_scratch_policy_finds_the_offset_by_touching_not_before(policy, task, operation, bound):
+    """A policy without a scripted base that solves its operation in a few dozen steps (lego-op7-ppo: ~19)
+    must not move towards the hidden offset before its first contact (it would be reading it from the
+    observation). Positive control: the oracle, which reads the ground truth, moves to the offset before
+    it touches."""
     from connector_envs.strategies import Oracle
 
     seeds = range(9_500, 9_530)  # validation seeds
+    where = {"task": task, "operation": operation, "bound": bound}
     motion, offsets = _lateral_motion_before_contact(
-        lambda s: TrainedPolicy("lego-op7-ppo", seed=s), True, seeds
+        lambda s: TrainedPolicy(policy, seed=s), True, seeds, **where
     )
-    assert np.linalg.norm(offsets, axis=1).mean() > 1.5e-3  # offsets of the protocol's size (3 mm bound)
+    assert np.linalg.norm(offsets, axis=1).mean() > bound / 2  # offsets of the bound's size
     for axis in range(2):
         assert abs(np.corrcoef(motion[:, axis], offsets[:, axis])[0, 1]) < 0.4
-    oracle_motion, oracle_offsets = _lateral_motion_before_contact(lambda s: Oracle(), False, seeds)
+    oracle_motion, oracle_offsets = _lateral_motion_before_contact(lambda s: Oracle(), False, seeds, **where)
     for axis in range(2):
         assert np.corrcoef(oracle_motion[:, axis], oracle_offsets[:, axis])[0, 1] > 0.9
 

@@ -19,8 +19,8 @@ import yaml
 
 from ..benchmark import FIRST_LEADERBOARD_SEED, VALIDATION_SEED, load_records, run_leaderboard
 from ..benchmark.records import is_current
-from ..config import EnvConfig
 from ..registry import ENV_IDS
+from ..strategies.policy_files import trained_perturbation
 
 _STEPS = re.compile(r"model_(\d+)_steps\.zip$")
 
@@ -45,15 +45,6 @@ def run_models(run: Path) -> list[tuple[int, Path]]:
     if not found:
         raise FileNotFoundError(f"no saved model in {run} (model.zip or checkpoints/model_N_steps.zip)")
     return found
-
-
-def trained_perturbation(config: dict[str, Any]) -> float:
-    """The hidden offset bound (m) a run ended its training at (``config.yml``): its curriculum's end, else
-    its ``env_kwargs`` perturbation, else the env's default (the protocol's 3 mm)."""
-    hp = config.get("hyperparams") or {}
-    if hp.get("curriculum"):
-        return float(hp["curriculum"]["end"])
-    return float((hp.get("env_kwargs") or {}).get("perturbation", EnvConfig.perturbation))
 
 
 def select_checkpoint(

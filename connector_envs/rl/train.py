@@ -222,6 +222,7 @@ def _callbacks(
     eval_freq: int,
     n_eval: int,
     progress: bool,
+    start: int = 0,
 ) -> list[Any]:
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 
@@ -229,7 +230,7 @@ def _callbacks(
         def _on_training_start(self) -> None:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, desc="train", disable=not progress)
+            self.bar = tqdm(total=total, initial=start, desc="train", disable=not progress)
 
         def _on_step(self) -> bool:
             # on-policy algorithms stop at a rollout boundary, a little past ``total``
@@ -299,6 +300,7 @@ def train(
     progress: bool = True,
     residual: str | None = None,
     torch_threads: int = 1,
+    resume_from: str | Path | None = None,
 ) -> Path:
     """Train and save ``out/model.zip`` (+ ``vecnormalize.npz``, ``progress.csv``, ``learning_curve.png``,
     ``config.yml`` with the :class:`PolicyInputs` that evaluation rebuilds).
@@ -309,9 +311,18 @@ def train(
         torch_threads: torch's threads for this process. 1 by default: the networks are small and the
             envs step in this same process, so more threads only contend for the cores (measured here, two
             runs side by side on 2 cores: 80 -> 500 env steps/s each for PPO, 40 -> 270 for recurrent PPO).
+        resume_from: a saved model (``model.zip`` or a checkpoint) of an earlier run of the same env,
+            operation, algorithm and policy inputs: training goes on from its weights, optimiser state,
+            step count and observation statistics up to ``steps`` in all, into ``out`` (a new run folder:
+            the earlier run and its records stay as they are). The reward normalisation's running
+            statistics are not saved with a model and start afresh.
 
     Returns:
         The path of the saved model.
+
+    Raises:
+        ConfigError: bad settings, or a ``resume_from`` model of another run kind, without its
+            statistics, or already trained ``steps`` or more.
     """
     from stable_baselines3.common.logger import Logger, make_output_format
     from stable_baselines3.common.vec_env import VecNormalize
@@ -378,7 +389,14 @@ def train(
         formats.append(make_output_format("tensorboard", str(Path(params["tensorboard_log"]) / out.name)))
     model.set_logger(Logger(str(out), formats))
 
-    callbacks = _callbacks(out, steps, curriculum, eval_env, max(eval_freq // n_envs, 1), n_eval, progress)
+    done = 0
+    if resume_from is not None:
+        done = _resume(
+            model, env if normalize else None, Path(resume_from), env_id, operation, algo, inputs, steps
+        )
+    callbacks = _callbacks(
+        out, steps, curriculum, eval_env, max(eval_freq // n_envs, 1), n_eval, progress, start=done
+    )
     if normalize:
         from stable_baselines3.common.callbacks import BaseCallback
 
@@ -396,8 +414,9 @@ def train(
         "curriculum": curriculum,
         **({"env_kwargs": env_kwargs} if env_kwargs else {}),
     }
-    write_run_config(out, env_id, operation, algo, steps, seed, used, inputs)
-    model.learn(total_timesteps=steps, callback=callbacks)
+    resumed = {"model": str(resume_from), "steps": done} if resume_from is not None else None
+    write_run_config(out, env_id, operation, algo, steps, seed, used, inputs, resumed)
+    model.learn(total_timesteps=steps - done, callback=callbacks, reset_num_timesteps=resume_from is None)
     model.save(out / "model.zip")
     if normalize:
         ObservationStats.of(env).save(out / "vecnormalize.npz")
@@ -406,6 +425,49 @@ def train(
     env.close()
     eval_env.close()
     return out / "model.zip"
+
+
+def _resume(
+    model: Any,
+    vec_normalize: Any,
+    source: Path,
+    env_id: str,
+    operation: int,
+    algo: str,
+    inputs: PolicyInputs,
+    steps: int,
+) -> int:
+    """Load ``source``'s weights, optimiser state, step count and observation statistics into ``model``
+    (and ``vec_normalize``); returns the steps it had trained."""
+    import json
+    import zipfile
+
+    from ..strategies.learned import normalization_stats_for
+    from ..strategies.policy_files import ObservationStats, run_config
+
+    if not source.is_file():
+        raise ConfigError(f"no model to resume from at {source}")
+    _, config = run_config(source)
+    ours = {"env": env_id, "operation": operation, "algo": algo, "inputs": inputs.to_dict()}
+    differ = [f"{k}: {config.get(k)!r} there, {v!r} here" for k, v in ours.items() if config.get(k) != v]
+    if differ:
+        raise ConfigError(
+            f"{source} is of another kind of run ({'; '.join(differ)}); resume with its settings"
+        )
+    with zipfile.ZipFile(source) as z:
+        done = int(json.loads(z.read("data"))["num_timesteps"])
+    if done >= steps:
+        raise ConfigError(f"{source} has trained {done} steps already; --steps is the total, give more")
+    model.set_parameters(str(source))  # tensors only (weights_only): nothing is unpickled
+    model.num_timesteps = done
+    if vec_normalize is not None:
+        found = normalization_stats_for(source)
+        if found is None:
+            raise ConfigError(f"{source} has no observation statistics beside it")
+        stats = ObservationStats.load(found)
+        rms = vec_normalize.obs_rms
+        rms.mean, rms.var, rms.count = stats.mean.copy(), stats.var.copy(), stats.count
+    return done
 
 
 def write_run_config(
@@ -417,6 +479,7 @@ def write_run_config(
     seed: int,
     hyperparams: dict[str, Any],
     inputs: PolicyInputs,
+    resumed_from: dict[str, Any] | None = None,
 ) -> None:
     """``out/config.yml`` (what the run used; evaluation rebuilds the policy inputs from it) and
     ``out/hyperparams.yml``, the same settings as a hyperparameter file: ``train --hyperparams
@@ -432,6 +495,7 @@ def write_run_config(
                 "seed": seed,
                 "hyperparams": hyperparams,
                 "inputs": inputs.to_dict(),
+                **({"resumed_from": resumed_from} if resumed_from else {}),
             }
         )
     )

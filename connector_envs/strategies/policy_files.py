@@ -127,6 +127,17 @@ def run_config(model: Path) -> tuple[Path | None, dict[str, Any]]:
     return None, {}
 
 
+def trained_perturbation(config: dict[str, Any]) -> float:
+    """The hidden offset bound (m) a run ended its training at (``config.yml``): its curriculum's end, else
+    its ``env_kwargs`` perturbation, else the env's default (the protocol's 3 mm)."""
+    from ..config import EnvConfig
+
+    hp = config.get("hyperparams") or {}
+    if hp.get("curriculum"):
+        return float(hp["curriculum"]["end"])
+    return float((hp.get("env_kwargs") or {}).get("perturbation", EnvConfig.perturbation))
+
+
 def _read_model(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     """An SB3 zip's JSON ``data`` and its policy state dict (tensors only)."""
     import torch

@@ -21,7 +21,7 @@ from typing import Any
 import yaml
 
 from ..resources import policies_dir
-from .policy_files import run_config
+from .policy_files import run_config, trained_perturbation
 
 #: A shipped policy's name: lower-case letters, digits and dashes (``plane-op9``).
 NAME = re.compile(r"^[a-z0-9][a-z0-9-]*$")
@@ -56,11 +56,18 @@ def resolve_policy(reference: str | Path) -> Path:
 
 
 def policy_card(name: str) -> dict[str, Any]:
-    """A shipped policy's ``card.yml`` (with its ``config.yml``'s env and operation)."""
+    """A shipped policy's ``card.yml`` (with its ``config.yml``'s env, operation and the hidden offset
+    bound it was trained at)."""
     model = resolve_policy(name)
     _, config = run_config(model)
     card = yaml.safe_load((model.parent / "card.yml").read_text()) or {}
-    return {"name": name, "env": config.get("env"), "operation": config.get("operation"), **card}
+    return {
+        "name": name,
+        "env": config.get("env"),
+        "operation": config.get("operation"),
+        "perturbation": trained_perturbation(config),
+        **card,
+    }
 
 
 def package_policy(model: Path, name: str, root: Path, description: str) -> Path:
