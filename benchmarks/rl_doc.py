@@ -41,6 +41,16 @@ FIXED_RUNS = (
     "ppo_xyz_asym_shoe_shelf_op4_5mm_500k",
 )
 COMPARED = ("hybrid", "grid", "spiral")
+#: The picks trained before the simulation's fixes, re-evaluated on it (``evaluation-fixed/``): run ->
+#: (what the policy is, the operation in words).
+PRE_FIX_RUNS = {
+    "residual_grid_plane_op9_500k": ("residual PPO, 300 k", "Plane 9 (MT)"),
+    "residual_grid_plane_op1_500k": ("residual PPO, 400 k", "Plane 1 (dowel)"),
+    "timereward_grid_shoe_shelf_op1_500k": (
+        "residual PPO (time reward), best_model (100 k)",
+        "Shoe Shelf 1 (screw)",
+    ),
+}
 
 
 def _progress(run: Path) -> list[dict[str, str]]:
@@ -119,6 +129,29 @@ def _paired_cells(paired: Path, compared: tuple[str, ...]) -> list[str]:
     ]
 
 
+def pre_fix() -> str:
+    """The picks trained before the fixes on the fixed simulation, from their ``evaluation-fixed/``."""
+    lines = [
+        "| policy (validation pick) | operation | policy | grid | hybrid | spiral | paired against grid "
+        "(policy only / grid only) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, (what, operation) in PRE_FIX_RUNS.items():
+        comparisons = {
+            c["b"]: c for c in json.loads((RUNS / name / "evaluation-fixed" / "paired.json").read_text())
+        }
+        grid = comparisons["grid"]
+        rates = [f"{grid['a_successes'] / grid['pairs']:.2f}"] + [
+            f"{comparisons[s]['b_successes'] / comparisons[s]['pairs']:.2f}"
+            for s in ("grid", "hybrid", "spiral")
+        ]
+        lines.append(
+            f"| {what} | {operation} | {' | '.join(rates)} | {grid['only_a']} / {grid['only_b']}, "
+            f"p = {grid['p_value']:.2g} |"
+        )
+    return "\n".join(lines)
+
+
 def more_trials() -> str:
     """The further evaluations of the picks (``evaluation-*/`` of each run), one row each."""
     lines = [
@@ -192,6 +225,7 @@ def main() -> None:
     extra = more_trials()
     print(extra)
     write_section(ROOT / "docs" / "rl.md", "rl-more-trials", extra)
+    write_section(ROOT / "docs" / "rl.md", "rl-pre-fix", pre_fix())
     plot([r["run"] for r in rows], ROOT / "docs" / "rl_fixed_curves.png")
 
 

@@ -42,3 +42,4 @@ def test_the_results_table_is_the_committed_runs():
     rows = [r for r in (rl_doc.row(n) for n in rl_doc.FIXED_RUNS) if r is not None]
     assert rows and _section("rl-fixed-results") == rl_doc.markdown(rows)
     assert _section("rl-more-trials") == rl_doc.more_trials() and "evaluation-500" in rl_doc.more_trials()
+    assert _section("rl-pre-fix") == rl_doc.pre_fix() and rl_doc.pre_fix().count("| residual PPO") == 3
