@@ -71,6 +71,16 @@ def _what(config: dict[str, Any]) -> str:
     return ", ".join(parts)
 
 
+def _operation(config: dict[str, Any]) -> str:
+    """A run's operation in words, e.g. ``LegoFigure 7``."""
+    return f"{config['env'].removeprefix('Connector/').removesuffix('-v0')} {config['operation']}"
+
+
+def _comparisons(paired: Path) -> dict[str, dict[str, Any]]:
+    """An evaluation's ``paired.json``: compared strategy -> its paired comparison with the policy."""
+    return {c["b"]: c for c in json.loads(paired.read_text())}
+
+
 def row(name: str) -> dict[str, str] | None:
     run = RUNS / name
     if not (run / "config.yml").is_file():
@@ -87,7 +97,7 @@ def row(name: str) -> dict[str, str] | None:
         "run": name,
         "critic": f"{sum(half) / len(half):.2f}" if half else "-",
         "what": _what(config),
-        "task": f"{config['env'].removeprefix('Connector/').removesuffix('-v0')} {config['operation']}{variant}",
+        "task": _operation(config) + variant,
         "training": f"{done / 1000:.0f} k steps, {wall:.0f} min"
         + (f" (stopped; {int(config['steps']) // 1000} k asked)" if done < int(config["steps"]) else "")
         + (
@@ -118,7 +128,7 @@ def row(name: str) -> dict[str, str] | None:
 
 def _paired_cells(paired: Path, compared: tuple[str, ...]) -> list[str]:
     """The policy's success rate, then each compared strategy's with the discordant pairs and exact p."""
-    comparisons = {c["b"]: c for c in json.loads(paired.read_text())}
+    comparisons = _comparisons(paired)
     first = next(iter(comparisons.values()))
     return [f"**{first['a_successes'] / first['pairs']:.2f}**"] + [
         f"{comparisons[s]['b_successes'] / comparisons[s]['pairs']:.2f} ({comparisons[s]['only_a']} / "
@@ -137,9 +147,7 @@ def pre_fix() -> str:
         "|---|---|---|---|---|---|---|",
     ]
     for name, (what, operation) in PRE_FIX_RUNS.items():
-        comparisons = {
-            c["b"]: c for c in json.loads((RUNS / name / "evaluation-fixed" / "paired.json").read_text())
-        }
+        comparisons = _comparisons(RUNS / name / "evaluation-fixed" / "paired.json")
         grid = comparisons["grid"]
         rates = [f"{grid['a_successes'] / grid['pairs']:.2f}"] + [
             f"{comparisons[s]['b_successes'] / comparisons[s]['pairs']:.2f}"
@@ -166,8 +174,7 @@ def more_trials() -> str:
                 continue
             settings = json.loads((folder / "settings.json").read_text())
             first, n = int(settings["seed"]), int(settings["trials"])
-            config = yaml.safe_load((RUNS / name / "config.yml").read_text())
-            task = f"{config['env'].removeprefix('Connector/').removesuffix('-v0')} {config['operation']}"
+            task = _operation(yaml.safe_load((RUNS / name / "config.yml").read_text()))
             lines.append(
                 f"| {name} | {folder.name} | {task} | {n} ({first}-{first + n - 1}) | "
                 f"{settings['perturbation'] * 1000:g} mm | "
