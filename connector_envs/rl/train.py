@@ -358,6 +358,9 @@ def train(
         )
     import torch
 
+    done = (
+        0 if resume_from is None else _resume_point(Path(resume_from), env_id, operation, algo, inputs, steps)
+    )
     torch.set_num_threads(torch_threads)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -389,11 +392,8 @@ def train(
         formats.append(make_output_format("tensorboard", str(Path(params["tensorboard_log"]) / out.name)))
     model.set_logger(Logger(str(out), formats))
 
-    done = 0
     if resume_from is not None:
-        done = _resume(
-            model, env if normalize else None, Path(resume_from), env_id, operation, algo, inputs, steps
-        )
+        _load_resumed(model, env if normalize else None, Path(resume_from), done)
     callbacks = _callbacks(
         out, steps, curriculum, eval_env, max(eval_freq // n_envs, 1), n_eval, progress, start=done
     )
@@ -427,23 +427,15 @@ def train(
     return out / "model.zip"
 
 
-def _resume(
-    model: Any,
-    vec_normalize: Any,
-    source: Path,
-    env_id: str,
-    operation: int,
-    algo: str,
-    inputs: PolicyInputs,
-    steps: int,
+def _resume_point(
+    source: Path, env_id: str, operation: int, algo: str, inputs: PolicyInputs, steps: int
 ) -> int:
-    """Load ``source``'s weights, optimiser state, step count and observation statistics into ``model``
-    (and ``vec_normalize``); returns the steps it had trained."""
+    """The steps ``source`` has trained, once it is known to be a model of the same kind of run with
+    fewer than ``steps`` (checked before any env is built)."""
     import json
     import zipfile
 
-    from ..strategies.learned import normalization_stats_for
-    from ..strategies.policy_files import ObservationStats, run_config
+    from ..strategies.policy_files import run_config
 
     if not source.is_file():
         raise ConfigError(f"no model to resume from at {source}")
@@ -458,6 +450,14 @@ def _resume(
         done = int(json.loads(z.read("data"))["num_timesteps"])
     if done >= steps:
         raise ConfigError(f"{source} has trained {done} steps already; --steps is the total, give more")
+    return done
+
+
+def _load_resumed(model: Any, vec_normalize: Any, source: Path, done: int) -> None:
+    """``source``'s weights, optimiser state, step count and observation statistics into ``model`` (and
+    ``vec_normalize``)."""
+    from ..strategies.learned import normalization_stats_for
+
     model.set_parameters(str(source))  # tensors only (weights_only): nothing is unpickled
     model.num_timesteps = done
     if vec_normalize is not None:
@@ -467,7 +467,6 @@ def _resume(
         stats = ObservationStats.load(found)
         rms = vec_normalize.obs_rms
         rms.mean, rms.var, rms.count = stats.mean.copy(), stats.var.copy(), stats.count
-    return done
 
 
 def write_run_config(
