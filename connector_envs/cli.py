@@ -113,7 +113,23 @@ def _add_reuse_argument(parser: argparse.ArgumentParser) -> None:
         "--in-process",
         action="store_true",
         help="run strategies in the trial's process (a little faster; only for code you own). Default: each "
-        "in its own process, seeing only the observation and the public info",
+        "trial in a confined process of its own, seeing only the observation and the public info",
+    )
+    parser.add_argument(
+        "--public-seeds",
+        action="store_const",
+        const="public",
+        dest="seeds",
+        help="use the public seed rule (for tuning and reproduction; the committed tables made before runs "
+        "were sealed). Default: a sealed run (a secret of the run enters every trial's seeds; revealed in "
+        "settings.json when the run is complete), or the folder's own mode when resuming",
+    )
+    parser.add_argument(
+        "--trial-timeout",
+        type=float,
+        default=600.0,
+        metavar="SECONDS",
+        help="wall-clock seconds one trial may take before the strategy fails it (default 600)",
     )
 
 
@@ -125,7 +141,12 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     if args.compact:
         from .benchmark.records import compact_records
 
-        kept, moved = compact_records(out / "trials.jsonl")
+        from .benchmark.store import exclusive
+
+        if not out.is_dir():
+            raise FileNotFoundError(f"no trial records at {out / 'trials.jsonl'}")
+        with exclusive(out):  # never replace the file under a run that is appending to it
+            kept, moved = compact_records(out / "trials.jsonl")
         print(f"kept {kept} current records in {out}/trials.jsonl; moved {moved} lines to trials.stale.jsonl")
         if not args.report_only:
             return 0
@@ -136,6 +157,7 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
         trials=args.trials,
         perturbation=args.perturbation,
         seed=args.seed,
+        seeds=args.seeds,
     )
     if not args.report_only:
         n = _planned_trials(chosen["tasks"], chosen["strategies"], chosen["trials"])
@@ -160,6 +182,7 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
         report_only=args.report_only,
         reuse=args.reuse,
         isolate=not args.in_process,
+        trial_timeout=args.trial_timeout,
     )
     print()
     print(markdown(board))
@@ -295,6 +318,8 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
         operations=[args.operation],
         reuse=args.reuse,
         isolate=not args.in_process,
+        seeds=args.seeds,
+        trial_timeout=args.trial_timeout,
     )
     print(markdown(board))
     if args.compare:

@@ -93,6 +93,7 @@ def test_saved_policy_reloads_and_evaluates_deterministically(trained, tmp_path)
         "trials": 2,
         "operations": [0],
         "progress": False,
+        "seeds": "public",  # two runs give the same trials only under the public seed rule
     }
     run_leaderboard(tmp_path / "a", **kw)
     run_leaderboard(tmp_path / "b", **kw)

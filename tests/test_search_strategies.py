@@ -231,7 +231,7 @@ def test_scripted_records_carry_their_own_strategys_version():
         == "scripted-2"
         != model_fingerprint("grid")
     )
-    assert model_fingerprint("py:my.module:Mine") == ""
+    assert model_fingerprint("py:my.module:Mine") == "py-missing"  # no such source on sys.path
 
 
 def test_strategies_solve_operations_the_previous_release_missed():

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import math
+import shutil
 
 import numpy as np
 import pytest
@@ -19,6 +21,8 @@ from connector_envs.benchmark import (
     run_trial,
     wilson,
 )
+from connector_envs.benchmark.records import check_record
+from connector_envs.benchmark.signing import KEY_FILE, folder_key, signed_line
 from connector_envs.env import AssemblyEnv
 from connector_envs.strategies import PUBLIC_INFO, STRATEGIES, HideGroundTruth, grid_waypoints
 
@@ -92,10 +96,12 @@ def test_interrupted_leaderboard_resumes_to_the_same_trials(tmp_path):
         "trials": 1,
         "workers": 1,
         "progress": False,
+        "seeds": "public",  # two folders give the same trials only under the public seed rule
     }
     full = run_leaderboard(tmp_path / "full", **kw)
     part = tmp_path / "part"
     part.mkdir()
+    shutil.copy(tmp_path / "full" / KEY_FILE, part / KEY_FILE)  # the lines stay the runner's
     lines = (tmp_path / "full" / "trials.jsonl").read_text().splitlines()
     # an interruption: half the trials written, the last line cut in the middle
     (part / "trials.jsonl").write_text("\n".join(lines[:7]) + "\n" + lines[7][:25])
@@ -116,6 +122,7 @@ def test_interrupted_leaderboard_resumes_to_the_same_trials(tmp_path):
     # report-only on a partial file runs nothing and says how much is missing
     partial = tmp_path / "partial"
     partial.mkdir()
+    shutil.copy(tmp_path / "full" / KEY_FILE, partial / KEY_FILE)
     (partial / "trials.jsonl").write_text("\n".join(lines[:5]) + "\n")
     board = run_leaderboard(partial, report_only=True, **kw)
     assert board["trials"] == 5 and board["settings"]["missing"] == len(lines) - 5
@@ -123,36 +130,50 @@ def test_interrupted_leaderboard_resumes_to_the_same_trials(tmp_path):
     assert f"**Incomplete**: {len(lines) - 5} trials" in (partial / "leaderboard.md").read_text()
 
 
-def _record_line(i: int, **changes) -> str:
+def _record_line(i: int, key: bytes | None, **changes) -> str:
     fields = {
         "task": "plane", "operation": 0, "operation_type": "mortise_tenon", "strategy": "grid", "seed": i,
         "success": True, "fastened": True, "translation_error": 1e-4, "rotation_error": 1e-3, "steps": 50,
         "wall_time": 0.1, "perturbation": 0.003,
     }  # fmt: skip
-    return json.dumps({**fields, **changes})
+    return json.dumps({**fields, **changes}) if key is None else signed_line({**fields, **changes}, key)
 
 
 def test_the_store_counts_each_trial_once_and_survives_bad_lines(tmp_path):
     path = tmp_path / "trials.jsonl"
+    key = folder_key(path, create=True)
     lines = [
-        _record_line(0),
-        _record_line(0),  # the same trial twice (two runs, a copied line): counts once
-        _record_line(1, success="yes"),  # a wrong-typed value: skipped, not a crash
-        _record_line(2, steps=True),  # a bool is not a step count
-        _record_line(3, written_by="a newer version"),  # an unknown field: kept
+        _record_line(0, key),
+        _record_line(0, key),  # the same trial twice (two runs, a copied line): counts once
+        _record_line(1, key, success="yes"),  # a wrong-typed value: skipped, not a crash
+        _record_line(2, key, steps=True),  # a bool is not a step count
+        _record_line(3, key, written_by="a newer version"),  # an unknown field: kept
         '{"task": "plane", "oper',  # cut short
+        _record_line(5, None),  # well-formed but not signed by this folder's runner: never counted
+        _record_line(6, key, steps=10**30),  # signed, but out of range
+        _record_line(7, key, translation_error=float("nan")),  # NaN error of a trial without a fault
+        '{"seed": ' + "9" * 5000 + "}",  # an integer Python refuses to parse
     ]
-    path.write_bytes(("\n".join(lines) + "\n").encode() + b"\xff\xfe not utf-8\n" + _record_line(4).encode())
+    path.write_bytes(("\n".join(lines) + "\n").encode() + b"\xff\xfe not utf-8\n" + _record_line(4, key).encode())
     records = load_records(path)
     assert sorted(r.seed for r in records) == [0, 3, 4]
     assert aggregate(records)["trials"] == 3
+    assert 0 not in [r.steps for r in records] and all(math.isfinite(r.translation_error) for r in records)
     from connector_envs.benchmark.store import repair
 
-    with pytest.warns(UserWarning, match="4 lines are not trial records") as caught:
+    with pytest.warns(UserWarning, match="8 lines are not trial records") as caught:
         assert sorted(r.seed for r in repair(path)) == [0, 3, 4]
     said = str(caught[0].message)  # each named with its line and why (its trial runs again)
     assert "line 3: field 'success' is 'yes', not a bool" in said and "line 4: field 'steps'" in said
     assert "line 6: not JSON" in said
+    problems: list[str] = []
+    load_records(path, problems)
+    assert "line 7: not signed by this folder's runner (no valid mac)" in problems
+    assert any(p.startswith("line 8: steps") for p in problems)
+    assert any(p.startswith("line 9: translation_error nan") for p in problems)
+    assert "line 10: not JSON (cut short, or not UTF-8)" in problems
+    # positive control: the unsigned line is a good record under the key it would need
+    assert check_record(_record_line(5, key), key)[0] is not None
     text = path.read_text()  # the torn and non-UTF-8 lines are gone, the unknown field is not
     assert "a newer version" in text and "not utf-8" not in text and text.endswith("\n")
 
@@ -173,7 +194,8 @@ def test_report_only_on_an_empty_folder_is_an_error(tmp_path):
 
 
 def test_reused_records_are_copied_not_run_again(tmp_path):
-    kw = {"tasks": ["lego_figure"], "trials": 2, "operations": [4], "progress": False}
+    # public seeds: a sealed run's trials are another draw, so a sealed run reuses nothing (tested below)
+    kw = {"tasks": ["lego_figure"], "trials": 2, "operations": [4], "progress": False, "seeds": "public"}
     run_leaderboard(tmp_path / "earlier", strategies=["grid"], **kw)
     earlier = tmp_path / "earlier" / "trials.jsonl"
     board = run_leaderboard(tmp_path / "now", strategies=["grid", "random"], reuse=[earlier], **kw)
@@ -190,10 +212,21 @@ def test_reused_records_are_copied_not_run_again(tmp_path):
     with pytest.raises(FileNotFoundError, match="no trial records to reuse"):
         run_leaderboard(tmp_path / "bad", strategies=["grid"], reuse=[tmp_path / "absent.jsonl"], **kw)
     assert not (tmp_path / "bad").exists()
+    sealed = run_leaderboard(tmp_path / "sealed", strategies=["grid"], reuse=[earlier], **{**kw, "seeds": "sealed"})
+    assert sealed["settings"]["reused"] == 0 and sealed["trials"] == 2  # public trials are not its trials
+    # --reuse accepts only records it can verify: a forged line in the source folder is not copied
+    forged = tmp_path / "forged"
+    forged.mkdir()
+    shutil.copy(tmp_path / "earlier" / KEY_FILE, forged / KEY_FILE)
+    good = earlier.read_text().splitlines()
+    tampered = json.loads(good[0]) | {"success": not json.loads(good[0])["success"]}
+    (forged / "trials.jsonl").write_text(json.dumps(tampered) + "\n" + good[1] + "\n")
+    again = run_leaderboard(tmp_path / "again", strategies=["grid"], reuse=[forged / "trials.jsonl"], **kw)
+    assert again["settings"]["reused"] == 1  # the intact line only; the tampered trial ran again
 
 
 def test_worker_processes_give_the_same_records_as_one_worker(tmp_path):
-    kw = {"tasks": ["lego_figure"], "strategies": ["hybrid"], "trials": 1, "progress": False}
+    kw = {"tasks": ["lego_figure"], "strategies": ["hybrid"], "trials": 1, "progress": False, "seeds": "public"}
     run_leaderboard(tmp_path / "one", workers=1, **kw)
     run_leaderboard(tmp_path / "two", workers=2, **kw)
 
@@ -215,7 +248,7 @@ def test_bad_leaderboard_arguments(tmp_path):
 
 def test_ray_backend_gives_the_same_records_as_the_local_one(tmp_path):
     ray = pytest.importorskip("ray")
-    kw = {"tasks": ["plane"], "strategies": ["grid"], "trials": 1, "progress": False}
+    kw = {"tasks": ["plane"], "strategies": ["grid"], "trials": 1, "progress": False, "seeds": "public"}
     try:
         run_leaderboard(tmp_path / "ray", workers=2, backend="ray", **kw)
     finally:
@@ -314,7 +347,8 @@ def test_records_of_another_simulation_or_strategy_version_are_rerun_not_counted
         {**fresh[0], "sim_version": SIMULATION_VERSION - 1, "success": not fresh[0]["success"]},
         {**fresh[1], "model_sha": "scripted-2", "success": not fresh[1]["success"]},  # Grid's version 2
     ]
-    path.write_text("".join(json.dumps(r) + "\n" for r in stale))
+    key = folder_key(path)
+    path.write_text("".join(signed_line(r, key) + "\n" for r in stale))
     board = run_leaderboard(tmp_path, **kw)  # both rerun: the stale outcomes are not counted
     assert board["trials"] == 2
     counted = [

@@ -2,25 +2,37 @@
 uniform hidden perturbation; per-trial records appended to ``trials.jsonl`` (a rerun skips finished
 trials), aggregates as JSON / CSV / Markdown and a bar chart beside the paper's Table 4.
 
-Trial ``i`` of an operation uses seed ``seed + i`` for the env (the perturbation) and for the strategy's
-own randomness; tuning used seeds below :data:`FIRST_LEADERBOARD_SEED`, which the leaderboard never does.
+Trial ``i`` of an operation has seed ``seed + i``; in a sealed run (the default) the env's reset seed (the
+hidden offset, the sensor noise) and the strategy's seed also depend on the run's secret
+(:mod:`~connector_envs.benchmark.seal`), revealed in ``settings.json`` once the run is complete; tuning used
+seeds below :data:`FIRST_LEADERBOARD_SEED`, which the leaderboard never does. Every record is signed by the
+runner (:mod:`~connector_envs.benchmark.signing`): a line the runner did not write is rejected, and counted in
+``settings["rejected"]``.
 """
 
 from __future__ import annotations
 
 import inspect
 import json
+import warnings
 from collections.abc import Sequence
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 from ..registry import TASKS
+from ..strategies.isolated import TRIAL_TIMEOUT, probe_strategy
+from ..strategies.sandbox import protect_runner, restore_runner
 from .records import TrialRecord, is_current, load_records, model_fingerprint
 from .report import aggregate, write_outputs
 from .runner import BACKENDS, batches_of, check_strategy_names, run_batches, trial_keys
-from .seeds import FIRST_LEADERBOARD_SEED
+from .seal import forget_pending, pending_secret
+from .seeds import FIRST_LEADERBOARD_SEED, seal_id
+from .signing import folder_key
 from .store import copy_records, exclusive, repair
+
+#: The seed modes of a run: ``sealed`` (the leaderboard's: unpredictable until the run is complete) and
+#: ``public`` (the public seed rule: for tuning, and the tables committed before runs were sealed).
+SEED_MODES = ("sealed", "public")
 
 
 def run_leaderboard(
@@ -37,6 +49,8 @@ def run_leaderboard(
     report_only: bool = False,
     reuse: Sequence[Path] = (),
     isolate: bool = True,
+    seeds: str | None = None,
+    trial_timeout: float = TRIAL_TIMEOUT,
 ) -> dict[str, Any]:
     """Run (or resume) the protocol and write the aggregates; returns the leaderboard dictionary.
 
@@ -59,11 +73,17 @@ def run_leaderboard(
         isolate: Run each strategy in its own process, where it sees only the observation and the public
             info (:mod:`connector_envs.strategies.isolated`); False runs it in the trial's process (a little
             faster, for code you own; required by the thread backend).
+        seeds: ``"sealed"`` (a secret of the run enters every trial's seeds, revealed in ``settings.json``
+            when the run is complete) or ``"public"`` (the public seed rule; what the committed tables
+            made before sealing used). Only records of this mode count. ``None``: the folder's own mode
+            (:func:`seed_mode`), ``"sealed"`` for a new folder.
+        trial_timeout: Wall-clock seconds one trial may take; past it the strategy fails that trial.
 
     Raises:
         FileNotFoundError: a ``reuse`` file does not exist (before anything is written), or
             ``report_only`` finds no record of these settings.
         RuntimeError: another run is writing to ``out``.
+        StrategyError: an isolated strategy cannot be constructed in its process (before any trial).
     """
     from tqdm import tqdm
 
@@ -75,6 +95,11 @@ def run_leaderboard(
         raise ValueError("trials and workers must be >= 1")
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    seeds = seed_mode(out) if seeds is None else seeds
+    if seeds not in SEED_MODES:
+        raise ValueError(f"seeds must be one of {', '.join(SEED_MODES)}, got {seeds!r}")
+    if not trial_timeout > 0:
+        raise ValueError(f"trial_timeout must be > 0 s, got {trial_timeout!r}")
     for source in reuse:
         if not Path(source).is_file():
             raise FileNotFoundError(f"no trial records to reuse at {source}")
@@ -85,30 +110,58 @@ def run_leaderboard(
     keys = trial_keys(tasks, strategies, trials, seed, operations)
     wanted = set(keys)
     models = {s: model_fingerprint(s) for s in strategies}  # a retrained policy's old records do not count
+    saved = _saved_settings(out)
+    spent = set(saved.get("seals") or {})
 
     def current(r: TrialRecord) -> bool:
-        return r.key in wanted and r.perturbation == perturbation and is_current(r, models)
+        sealed_ok = bool(r.seal) if seeds == "sealed" else not r.seal
+        return r.key in wanted and r.perturbation == perturbation and sealed_ok and is_current(r, models)
 
-    with exclusive(out):
-        existing = repair(path)
+    secret: bytes | None = None
+    problems: list[str] = []
+    with exclusive(out) as lock_fd:
+        folder_key(path, create=True)
+        existing = repair(path, problems)
         done = {r.key for r in existing if current(r)}
-        copied = copy_records(reuse, path, wanted - done, perturbation, models)
+        todo = [k for k in keys if k not in done]
+        if seeds == "sealed" and todo and not report_only:
+            secret = pending_secret(out, spent)
+        copied = copy_records(
+            reuse, path, set(todo), perturbation, models, seal="" if seeds == "public" else seal_id(secret)
+        )
         done |= {r.key for r in copied}
         todo = [k for k in keys if k not in done]
         missing = len(todo) if report_only else 0
         todo = [] if report_only else todo
+        if todo and isolate:
+            for name in dict.fromkeys(k.strategy for k in todo):
+                probe_strategy(name)  # a strategy that cannot even be constructed stops the run here
+        key = folder_key(path)
+        assert key is not None
         bar = tqdm(total=len(todo), desc="trials", disable=not progress, smoothing=0.05)
-        with path.open("a") as sink:
+        previous = protect_runner() if todo else None
+        try:
+            with path.open("a") as sink:
 
-            def write(records: list[TrialRecord]) -> None:
-                for r in records:
-                    sink.write(json.dumps(asdict(r)) + "\n")
-                sink.flush()
-                bar.update(len(records))
+                def write(records: list[TrialRecord]) -> None:
+                    for r in records:
+                        sink.write(r.line(key) + "\n")
+                    sink.flush()
+                    bar.update(len(records))
 
-            run_batches(batches_of(todo), perturbation, workers, backend, write, isolate)
-        bar.close()
-    records = [r for r in load_records(path) if current(r)]
+                run_batches(
+                    batches_of(todo), perturbation, workers, backend, write, isolate, secret, trial_timeout, lock_fd
+                )
+        finally:
+            restore_runner(previous)
+            bar.close()
+        records = [r for r in load_records(path) if current(r)]
+        if secret is not None:  # complete: reveal the secret, so that every trial can be reproduced
+            saved.setdefault("seals", {})[seal_id(secret)] = secret.hex()
+            _write_settings(out, saved)
+            forget_pending(out)
+    if problems:
+        warnings.warn(f"{path}: {len(problems)} lines rejected (not counted): {problems[0]}", stacklevel=2)
     if report_only and not records:
         raise FileNotFoundError(f"{path} holds no record of these settings: nothing to report")
     board = aggregate(records)
@@ -118,19 +171,50 @@ def run_leaderboard(
         "trials": trials,
         "perturbation": perturbation,
         "seed": seed,
+        "seeds": seeds,
         "missing": missing,
         "reused": len(copied),
+        "rejected": len(problems),
+        "seals": sorted({r.seal for r in records if r.seal}),
     }
     write_outputs(board, out)
     if not report_only:
-        remembered = {k: board["settings"][k] for k in REMEMBERED}
-        (out / SETTINGS_FILE).write_text(json.dumps(remembered, indent=1) + "\n")
+        saved.update({k: board["settings"][k] for k in REMEMBERED})
+        _write_settings(out, saved)
     return board
+
+
+def seed_mode(out: Path) -> str:
+    """The seed mode of the folder ``out``: what its ``settings.json`` says; ``"public"`` for a folder made
+    before runs were sealed (settings without the mode, or records without settings); ``"sealed"`` for a new
+    one."""
+    saved = _saved_settings(out)
+    if "seeds" in saved:
+        return str(saved["seeds"])
+    records = out / "trials.jsonl"
+    return "public" if saved or (records.is_file() and records.stat().st_size) else "sealed"
+
+
+def _saved_settings(out: Path) -> dict[str, Any]:
+    path = out / SETTINGS_FILE
+    if not path.is_file():
+        return {}
+    try:
+        data = json.loads(path.read_text())
+    except (json.JSONDecodeError, ValueError) as exc:
+        raise ValueError(f"{path} is not valid JSON ({exc}); delete it or pass every setting") from exc
+    return data if isinstance(data, dict) else {}
+
+
+def _write_settings(out: Path, settings: dict[str, Any]) -> None:
+    tmp = out / (SETTINGS_FILE + ".tmp")
+    tmp.write_text(json.dumps(settings, indent=1) + "\n")
+    tmp.replace(out / SETTINGS_FILE)
 
 
 #: What a leaderboard folder remembers of the run that made it (``settings.json``).
 SETTINGS_FILE = "settings.json"
-REMEMBERED = ("tasks", "strategies", "trials", "perturbation", "seed")
+REMEMBERED = ("tasks", "strategies", "trials", "perturbation", "seed", "seeds")
 #: run_leaderboard's own defaults (the paper's protocol), for the settings nobody gave.
 DEFAULTS: dict[str, Any] = {k: inspect.signature(run_leaderboard).parameters[k].default for k in REMEMBERED}
 
@@ -139,11 +223,6 @@ def settings_for(out: Path, **given: Any) -> dict[str, Any]:
     """The settings of a run into ``out``: those given (not None), else what ``out/settings.json``
     remembers of the run that made it, else the paper's protocol (:data:`DEFAULTS`). So
     ``--report-only --out DIR`` reports a folder with the settings it was made with."""
-    saved: dict[str, Any] = {}
-    path = out / SETTINGS_FILE
-    if path.is_file():
-        try:
-            saved = {k: v for k, v in json.loads(path.read_text()).items() if k in REMEMBERED}
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{path} is not valid JSON ({exc}); delete it or pass every setting") from exc
+    saved = {k: v for k, v in _saved_settings(out).items() if k in REMEMBERED}
+    saved["seeds"] = seed_mode(out)
     return {k: given[k] if given.get(k) is not None else saved.get(k, DEFAULTS[k]) for k in REMEMBERED}

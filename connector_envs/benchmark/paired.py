@@ -32,7 +32,8 @@ class PairedComparison:
 
 
 def paired_comparison(records: Iterable[TrialRecord], a: str, b: str) -> PairedComparison:
-    """Pair ``a``'s and ``b``'s records by (task, operation, seed, perturbation) and compare them.
+    """Pair ``a``'s and ``b``'s records by (task, operation, seed, perturbation, seal) and compare them (a
+    trial of one sealed run is paired only with the same trial of that run).
 
     Raises:
         ValueError: ``a`` and ``b`` are the same, or they have no trial in common.
@@ -41,10 +42,10 @@ def paired_comparison(records: Iterable[TrialRecord], a: str, b: str) -> PairedC
 
     if a == b:
         raise ValueError(f"compare two different strategies, got {a!r} twice")
-    outcome: dict[str, dict[tuple[str, int, int, float], bool]] = {a: {}, b: {}}
+    outcome: dict[str, dict[tuple[str, int, int, float, str], bool]] = {a: {}, b: {}}
     for r in records:
         if r.strategy in outcome and not r.sim_fault:
-            outcome[r.strategy][(r.task, r.operation, r.seed, r.perturbation)] = r.success
+            outcome[r.strategy][(r.task, r.operation, r.seed, r.perturbation, r.seal)] = r.success
     common = sorted(outcome[a].keys() & outcome[b].keys())
     if not common:
         names = sorted({s for s, trials in outcome.items() if trials})

@@ -1,11 +1,17 @@
-"""Trial records: one JSON line per trial, keyed by (task, operation, strategy, seed)."""
+"""Trial records: one JSON line per trial, keyed by (task, operation, strategy, seed), each signed by the
+runner (:mod:`~connector_envs.benchmark.signing`); a line that is not a well-formed, in-range, signed record
+is never counted."""
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, fields
+import math
+import sys
+from dataclasses import asdict, dataclass, fields
 from functools import cache
 from pathlib import Path
+
+from .signing import folder_key, signed_line, verified
 
 
 @dataclass(frozen=True)
@@ -38,10 +44,24 @@ class TrialRecord:
     model_sha: str = ""  # the strategy's version: a saved model's fingerprint, or the scripted strategies'
     # version (model_fingerprint)
     sim_version: int = 0  # the simulation's version (SIMULATION_VERSION); 0: made before records carried it
+    seal: str = ""  # the sealed run's secret's id (seeds.seal_id); "" for public seeds
+    strategy_fault: str = ""  # why the strategy failed this trial (an exception, a bad action, a dead or
+    # hung process, the wall-clock cap); such a trial is a failure, counted apart (`strategy_faults`)
 
     @property
     def key(self) -> TrialKey:
         return TrialKey(self.task, self.operation, self.strategy, self.seed)
+
+    def line(self, key: bytes) -> str:
+        """This record as a signed JSON line (no newline)."""
+        return signed_line(asdict(self), key)
+
+
+#: Fields a record written before them may lack (their defaults apply).
+_OPTIONAL = ("sim_fault", "model_sha", "sim_version", "seal", "strategy_fault")
+#: The most steps a record may claim, and the longest text field.
+MAX_STEPS = 10**6
+_MAX_TEXT = 4000
 
 
 #: The JSON types each field must have (an int where a float is expected is fine, a bool is never an int).
@@ -51,35 +71,71 @@ _FIELD_TYPES: dict[str, tuple[type, ...]] = {
 }
 
 
-def parse_record(line: str) -> TrialRecord | None:
-    """One JSON line as a record, or None when it is not a complete record with well-typed fields. Fields
-    the record does not know are ignored (a newer writer's), not a reason to drop it."""
-    return check_record(line)[0]
-
-
-def check_record(line: str) -> tuple[TrialRecord | None, str]:
-    """:func:`parse_record` and, when there is no record, why (for the warning that names the line)."""
+def check_record(line: str, key: bytes | None) -> tuple[TrialRecord | None, str]:
+    """One JSON line as a record, or ``None`` and why not (for the warning that names the line): not JSON,
+    a missing or ill-typed field, a value out of range (a non-finite error is allowed only in a faulted
+    trial), or no valid ``mac`` under ``key`` (the folder's records key). Fields the record does not know are
+    ignored (a newer writer's), not a reason to drop it."""
     try:
         data = json.loads(line)
-    except json.JSONDecodeError:
+    except (json.JSONDecodeError, ValueError, RecursionError):  # ValueError: an integer of 5 000 digits
         return None, "not JSON (cut short, or not UTF-8)"
     if not isinstance(data, dict):
         return None, f"a JSON {type(data).__name__}, not a record"
     values = {}
     for name, types in _FIELD_TYPES.items():
         if name not in data:
-            if name in ("sim_fault", "model_sha", "sim_version"):  # written before these were recorded
+            if name in _OPTIONAL:  # written before these were recorded
                 continue
             return None, f"no field {name!r}"
         value = data[name]
         if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
-            return None, f"field {name!r} is {value!r}, not a {' or '.join(t.__name__ for t in types)}"
+            return None, f"field {name!r} is {str(value)[:40]!r}, not a {' or '.join(t.__name__ for t in types)}"
         values[name] = value
-    return TrialRecord(**values), ""
+    record = TrialRecord(**values)
+    why = _out_of_range(record)
+    if why:
+        return None, why
+    if not verified(data, key):
+        return None, "not signed by this folder's runner (no valid mac)" if key else "no records key to verify it"
+    return record, ""
+
+
+def _out_of_range(r: TrialRecord) -> str:
+    if not 0 <= r.steps <= MAX_STEPS:
+        return f"steps {r.steps} outside 0-{MAX_STEPS}"
+    for name in ("operation", "seed", "sim_version"):
+        if abs(getattr(r, name)) >= 2**63:
+            return f"{name} out of range"
+    if not (math.isfinite(r.wall_time) and r.wall_time >= 0):
+        return f"wall_time {r.wall_time!r} is not a duration"
+    if not (math.isfinite(r.perturbation) and 0 < r.perturbation < 1):
+        return f"perturbation {r.perturbation!r} outside (0, 1) m"
+    faulted = bool(r.sim_fault or r.strategy_fault)
+    for name in ("translation_error", "rotation_error"):
+        value = getattr(r, name)
+        if math.isnan(value) or value < 0 or (math.isinf(value) and not faulted):
+            return f"{name} {value!r} is not an error (non-finite only in a faulted trial)"
+    if r.success and faulted:
+        return "a faulted trial cannot be a success"
+    for name in ("task", "strategy", "operation_type", "sim_fault", "model_sha", "seal", "strategy_fault"):
+        if len(getattr(r, name)) > _MAX_TEXT:
+            return f"field {name!r} longer than {_MAX_TEXT} characters"
+    return ""
+
+
+#: The largest ``trials.jsonl`` read (a full protocol's is ~10 MB).
+MAX_RECORDS_BYTES = 2**30
 
 
 def read_lines(path: Path) -> list[str]:
-    """The file's non-empty lines; a line that is not UTF-8 comes back empty-handed as ``""``."""
+    """The file's non-empty lines; a line that is not UTF-8 comes back empty-handed as ``""``.
+
+    Raises:
+        ValueError: ``path`` is not a regular file, or larger than :data:`MAX_RECORDS_BYTES`.
+    """
+    if not path.is_file() or path.stat().st_size > MAX_RECORDS_BYTES:
+        raise ValueError(f"{path} is not a records file (a regular file under {MAX_RECORDS_BYTES >> 20} MiB)")
     out = []
     for raw in path.read_bytes().splitlines():
         try:
@@ -91,19 +147,24 @@ def read_lines(path: Path) -> list[str]:
     return out
 
 
-def load_records(path: Path) -> list[TrialRecord]:
+def load_records(path: Path, problems: list[str] | None = None) -> list[TrialRecord]:
     """The valid records of a ``trials.jsonl``, the first of each (trial, perturbation, model): a line cut short
-    by an interruption, a line that is not UTF-8 or not a well-typed record is skipped (that trial runs
-    again), and a duplicated trial counts once."""
-    return parse_records(read_lines(path)) if path.exists() else []
+    by an interruption, a line that is not UTF-8, not a well-typed in-range record or not signed with the
+    folder's key is skipped (that trial runs again), and a duplicated trial counts once; ``problems`` (when
+    given) collects ``line N: why`` for each skipped line."""
+    if not path.exists():
+        return []
+    return parse_records(read_lines(path), folder_key(path), problems)
 
 
-def parse_records(lines: list[str], problems: list[str] | None = None) -> list[TrialRecord]:
-    """The valid records among JSON lines, the first of each (trial, perturbation, model, simulation);
-    ``problems`` (when given) collects ``line N: why`` for each line that is no record."""
+def parse_records(
+    lines: list[str], key: bytes | None, problems: list[str] | None = None
+) -> list[TrialRecord]:
+    """The valid records among JSON lines (signed with ``key``), the first of each (trial, perturbation,
+    model, simulation); ``problems`` (when given) collects ``line N: why`` for each line that is no record."""
     out, seen = [], set()
     for n, line in enumerate(lines, 1):
-        record, why = check_record(line)
+        record, why = check_record(line, key)
         if record is None and problems is not None:
             problems.append(f"line {n}: {why}")
         version = (record.key, record.perturbation, record.model_sha, record.sim_version) if record else None
@@ -142,8 +203,9 @@ def compact_records(path: Path) -> tuple[int, int]:
         raise FileNotFoundError(f"no trial records at {path}")
     kept, moved, seen = [], [], set()
     fingerprints: dict[str, str] = {}
+    key = folder_key(path)
     for line in read_lines(path):
-        record, _ = check_record(line)
+        record, _ = check_record(line, key)
         if record is not None and record.strategy not in fingerprints:
             fingerprints[record.strategy] = model_fingerprint(record.strategy)
         version = (record.key, record.perturbation) if record else None
@@ -164,13 +226,16 @@ def compact_records(path: Path) -> tuple[int, int]:
 def model_fingerprint(strategy: str) -> str:
     """Which version of a strategy made a record: for ``policy:PATH`` (or a shipped policy's name) the first
     16 hex digits of the sha256 of its saved model (``""`` for a missing file), for a scripted strategy
-    ``scripted-N`` with N its class's ``version`` (:mod:`~connector_envs.strategies.search`), ``""`` for your own
-    ``py:`` class. A retrained model at the same path, or a changed scripted strategy, gets a new one, so
-    the old records are not taken for its own (they are rerun, and kept in the file)."""
+    ``scripted-N`` with N its class's ``version`` (:mod:`~connector_envs.strategies.search`), for your own
+    ``py:module:Class`` ``py-`` and the hash of its source (:func:`source_fingerprint`). A retrained model at
+    the same path, a changed scripted strategy or changed code gets a new one, so the old records are not
+    taken for its own (they are rerun, and kept in the file)."""
     from ..strategies.search import STRATEGIES
 
     if strategy in STRATEGIES:
         return f"scripted-{STRATEGIES[strategy].version}"
+    if strategy.startswith("py:"):
+        return "py-" + source_fingerprint(strategy.removeprefix("py:").split(":")[0])
     if not strategy.startswith("policy:"):
         return ""
     from ..strategies.shipped import resolve_policy
@@ -185,7 +250,48 @@ def model_fingerprint(strategy: str) -> str:
 
 @cache
 def _file_sha(path: str, mtime_ns: int, size: int) -> str:
-    """Hashed once per file version (every trial of a policy records it)."""
+    """Hashed once per file version (every trial of a policy records it), read in chunks (a model may be
+    large)."""
     import hashlib
 
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()[:16]
+
+
+#: The most source a ``py:`` strategy's fingerprint reads (files, bytes).
+_MAX_SOURCE_FILES, _MAX_SOURCE_BYTES = 5000, 256 << 20
+
+
+def source_fingerprint(module: str) -> str:
+    """The first 16 hex digits of a sha256 over the source of the top-level package that ``module`` lives in
+    (every ``.py`` file under it, by relative path and content), or of the module's file when it is a
+    top-level module. Found on ``sys.path`` without importing anything (importing runs the submitter's code
+    in the runner's process). ``"missing"`` when no such source is found.
+
+    Raises:
+        ValueError: the package is larger than the fingerprint reads (5 000 files, 256 MiB).
+    """
+    import hashlib
+
+    top = module.split(".")[0]
+    for entry in sys.path:
+        base = Path(entry or ".")
+        package, single = base / top, base / f"{top}.py"
+        if (package / "__init__.py").is_file() or (package.is_dir() and not single.is_file()):
+            files = sorted(p for p in package.rglob("*.py") if p.is_file())  # a package, or a namespace one
+        elif single.is_file():
+            files = [single]
+        else:
+            continue
+        root = base
+        if len(files) > _MAX_SOURCE_FILES or sum(p.stat().st_size for p in files) > _MAX_SOURCE_BYTES:
+            raise ValueError(f"{package}: too much source to fingerprint ({len(files)} files)")
+        digest = hashlib.sha256()
+        for p in files:
+            digest.update(str(p.relative_to(root)).encode() + b"\0")
+            digest.update(p.read_bytes() + b"\0")
+        return digest.hexdigest()[:16]
+    return "missing"

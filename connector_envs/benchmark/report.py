@@ -41,9 +41,15 @@ def aggregate(records: list[TrialRecord]) -> dict[str, Any]:
     at 3 of 3.
 
     A trial that ended in a simulator fault (``sim_fault``) is neither a success nor a failure: it is left
-    out of every rate and counted in ``sim_faults`` (per strategy and task) instead.
+    out of every rate and counted in ``sim_faults`` (per strategy and task) instead. A trial the strategy
+    failed by faulting (``strategy_fault``: an exception, a bad action, a dead or hung process) is that
+    strategy's failure, and also counted in ``strategy_faults``.
     """
     faults: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    strategy_faults: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    for r in records:
+        if r.strategy_fault:
+            strategy_faults[r.strategy][r.task] += 1
     wall_time = float(sum(r.wall_time for r in records))
     valid = []
     for r in records:
@@ -87,6 +93,7 @@ def aggregate(records: list[TrialRecord]) -> dict[str, Any]:
         "connector_types": {f"{s}/{c}": float(np.mean(v)) for (s, c), v in sorted(per_type.items())},
         "trials": len(records),
         "sim_faults": {s: dict(sorted(v.items())) for s, v in sorted(faults.items())},
+        "strategy_faults": {s: dict(sorted(v.items())) for s, v in sorted(strategy_faults.items())},
         "mean_steps": float(np.mean([r.steps for r in records])) if records else 0.0,
         "wall_time": wall_time,
     }
@@ -129,6 +136,24 @@ def markdown(board: dict[str, Any]) -> str:
         )
     else:
         lines.append("No trial ended in a simulator fault.")
+    n_strategy = sum(n for v in board.get("strategy_faults", {}).values() for n in v.values())
+    if n_strategy:
+        where = "; ".join(
+            f"{s}: " + ", ".join(f"{TITLES.get(t, t)} {n}" for t, n in v.items())
+            for s, v in board["strategy_faults"].items()
+        )
+        lines.append(
+            f"**Strategy faults**: {n_strategy} trials failed because the strategy faulted (an exception, a bad "
+            f"action, a dead or hung process; {where}); they count as its failures, their records keep the "
+            "reason (`strategy_fault`)."
+        )
+    if settings.get("rejected"):
+        lines.append(
+            f"**Rejected lines**: {settings['rejected']} lines of the records file were not written by this "
+            "folder's runner (or are malformed) and were not counted."
+        )
+    if settings.get("seeds") == "public":
+        lines.append("Seeds: public (the public seed rule; a tuning or reproduction run, not a sealed one).")
     if settings.get("missing"):
         lines.append(f"**Incomplete**: {settings['missing']} trials of these settings have not run yet.")
     return "\n".join(lines) + "\n"

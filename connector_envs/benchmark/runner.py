@@ -7,14 +7,24 @@ import os
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from ..env import AssemblyEnv
 from ..strategies import HideGroundTruth, run_episode
-from ..strategies.isolated import VALID_NAMES, IsolatedStrategy, is_strategy_name, make_strategy
+from ..strategies.isolated import (
+    TRIAL_TIMEOUT,
+    VALID_NAMES,
+    IsolatedStrategy,
+    StrategyError,
+    close_spare,
+    is_strategy_name,
+    make_strategy,
+)
+from ..strategies.sandbox import die_with_parent
 from ..task import load_task
 from .records import SIMULATION_VERSION, TrialKey, TrialRecord, model_fingerprint
-from .seeds import env_seed, trial_seed
+from .seeds import env_seed, seal_id, strategy_seed, trial_seed
 
 #: Parallel backends of :func:`run_batches`.
 BACKENDS = ("process", "thread", "ray")
@@ -41,11 +51,21 @@ def check_strategy_names(names: Sequence[str]) -> None:
 _ENVS: dict[tuple[str, int, float], Any] = {}
 
 
-def run_trial(key: TrialKey, perturbation: float = 0.003, isolate: bool = True) -> TrialRecord:
+def run_trial(
+    key: TrialKey,
+    perturbation: float = 0.003,
+    isolate: bool = True,
+    secret: bytes | None = None,
+    trial_timeout: float = TRIAL_TIMEOUT,
+) -> TrialRecord:
     """One trial: the strategy sees the env only through :class:`~connector_envs.strategies.HideGroundTruth`,
-    from its own process unless ``isolate`` is False (:class:`~connector_envs.strategies.isolated.IsolatedStrategy`:
+    from its own confined process unless ``isolate`` is False (:class:`~connector_envs.strategies.isolated.IsolatedStrategy`:
     no object of this process is reachable from it); the record is made from the unwrapped env's ground
-    truth."""
+    truth. ``secret`` (a sealed run's) enters the env's and the strategy's seeds
+    (:func:`~connector_envs.benchmark.seeds.env_seed`); ``None`` uses the public seed rule.
+
+    A strategy that fails (an exception, a bad or non-finite action, a dead process, or more than
+    ``trial_timeout`` seconds of wall clock) fails this trial: the record says why (``strategy_fault``)."""
     cache = (key.task, key.operation, perturbation)
     if cache not in _ENVS:  # one env per operation and worker: building a model costs ~50 ms
         _ENVS[cache] = HideGroundTruth(
@@ -53,18 +73,40 @@ def run_trial(key: TrialKey, perturbation: float = 0.003, isolate: bool = True) 
         )
     env = _ENVS[cache]
     check_strategy_names([key.strategy])
-    strategy = IsolatedStrategy(key.strategy, key.seed) if isolate else make_strategy(key.strategy, key.seed)
+    seed = strategy_seed(key.task, key.operation, key.seed, secret)
     t0 = time.perf_counter()
-    steps, _ = run_episode(env, strategy, seed=env_seed(key.task, key.operation, key.seed))
-    outcome = env.unwrapped.outcome()  # ground truth, read by the runner, never by the strategy
+    reset_seed = env_seed(key.task, key.operation, key.seed, secret)
+    fault, steps = "", 0
+    strategy: Any = None
+    try:
+        if isolate:
+            strategy = IsolatedStrategy(key.strategy, seed, deadline=time.monotonic() + trial_timeout)
+        else:
+            strategy = make_strategy(key.strategy, seed)
+        steps, _ = run_episode(env, strategy, seed=reset_seed)
+    except StrategyError as exc:
+        fault = str(exc)[:2000] or "StrategyError"
+    except Exception as exc:  # in-process: the strategy's own exception
+        if isolate:
+            raise  # the runner's, not the strategy's: a bug to see
+        fault = f"{type(exc).__name__}: {exc}"[:2000]
+    finally:
+        if isolate and isinstance(strategy, IsolatedStrategy):
+            strategy.close()
+    base = env.unwrapped
+    if fault:
+        if strategy is None:  # it failed before the episode began: the record is of this trial's start
+            env.reset(seed=reset_seed)
+        steps = int(base._op_steps)
+    outcome = base.outcome()  # ground truth, read by the runner, never by the strategy
     return TrialRecord(
         key.task,
         key.operation,
         outcome.operation_type,
         key.strategy,
         key.seed,
-        outcome.success,
-        outcome.fastened,
+        outcome.success and not fault and not outcome.sim_fault,
+        outcome.fastened and not fault,
         outcome.translation_error,
         outcome.rotation_error,
         steps,
@@ -73,11 +115,22 @@ def run_trial(key: TrialKey, perturbation: float = 0.003, isolate: bool = True) 
         outcome.sim_fault,
         model_fingerprint(key.strategy),
         SIMULATION_VERSION,
+        seal_id(secret),
+        fault,
     )
 
 
-def run_batch(keys: list[TrialKey], perturbation: float, isolate: bool = True) -> list[TrialRecord]:
-    return [run_trial(k, perturbation, isolate) for k in keys]
+def run_batch(
+    keys: list[TrialKey],
+    perturbation: float,
+    isolate: bool = True,
+    secret: bytes | None = None,
+    trial_timeout: float = TRIAL_TIMEOUT,
+) -> list[TrialRecord]:
+    try:
+        return [run_trial(k, perturbation, isolate, secret, trial_timeout) for k in keys]
+    finally:
+        close_spare()
 
 
 def trial_keys(
@@ -112,6 +165,21 @@ def batches_of(keys: Sequence[TrialKey], size: int = 8) -> list[list[TrialKey]]:
     return batches
 
 
+#: How often a batch is resubmitted after its worker process died (then the run stops with the error).
+POOL_RETRIES = 3
+
+
+def _worker_init(lock_fd: int | None) -> None:  # pragma: no cover - runs in the pool's workers
+    """A forked worker lets go of the run folder's lock (so the lock dies with the runner) and dies with
+    the runner (an orphan would run on)."""
+    if lock_fd is not None:
+        try:
+            os.close(lock_fd)
+        except OSError:
+            pass
+    die_with_parent()
+
+
 def run_batches(
     batches: list[list[TrialKey]],
     perturbation: float,
@@ -119,28 +187,45 @@ def run_batches(
     backend: str,
     write: Callable[[list[TrialRecord]], None],
     isolate: bool = True,
+    secret: bytes | None = None,
+    trial_timeout: float = TRIAL_TIMEOUT,
+    lock_fd: int | None = None,
 ) -> None:
-    """Run every batch and hand each batch's records to ``write`` (in order for the pools)."""
+    """Run every batch and hand each batch's records to ``write`` (in order for the pools). A pool whose
+    worker died is replaced and the unfinished batches resubmitted (:data:`POOL_RETRIES` times)."""
+    args = (perturbation, isolate, secret, trial_timeout)
     if backend == "ray":
-        _run_ray(batches, perturbation, workers, write, isolate)
+        _run_ray(batches, workers, write, args)
     elif workers == 1:
         for b in batches:
-            write(run_batch(b, perturbation, isolate))
+            write(run_batch(b, *args))
     else:
-        pool_cls = ProcessPoolExecutor if backend == "process" else ThreadPoolExecutor
         if backend == "thread" and isolate:
             raise ValueError("--backend thread runs strategies in-process: pass isolate=False (--in-process)")
-        with pool_cls(max_workers=workers) as pool:
-            futures: list[Future[list[TrialRecord]]] = [
-                pool.submit(run_batch, b, perturbation, isolate) for b in batches
-            ]
-            for f in futures:
-                write(f.result())
+        pending = list(batches)
+        for attempt in range(POOL_RETRIES + 1):
+            if backend == "process":
+                pool: Any = ProcessPoolExecutor(workers, initializer=_worker_init, initargs=(lock_fd,))
+            else:
+                pool = ThreadPoolExecutor(max_workers=workers)
+            with pool:
+                futures: list[Future[list[TrialRecord]]] = [pool.submit(run_batch, b, *args) for b in pending]
+                try:
+                    for f in futures:
+                        write(f.result())
+                        pending.pop(0)
+                    return
+                except BrokenProcessPool:
+                    if attempt == POOL_RETRIES:
+                        raise
+                    import warnings
+
+                    warnings.warn(
+                        f"a worker process died; {len(pending)} batches run again on a new pool", stacklevel=2
+                    )
 
 
-def _run_ray(
-    batches: list[list[TrialKey]], perturbation: float, workers: int, write: Any, isolate: bool
-) -> None:
+def _run_ray(batches: list[list[TrialKey]], workers: int, write: Any, args: tuple[Any, ...]) -> None:
     try:
         import ray
     except ImportError as exc:  # pragma: no cover - depends on the optional extra
@@ -155,7 +240,7 @@ def _run_ray(
             log_to_driver=False,
         )
     remote = ray.remote(run_batch)
-    pending = [remote.remote(b, perturbation, isolate) for b in batches]
+    pending = [remote.remote(b, *args) for b in batches]
     while pending:
         ready, pending = ray.wait(pending, num_returns=1)
         write(ray.get(ready[0]))

@@ -102,6 +102,7 @@ def select_checkpoint(
         seed=VALIDATION_SEED,
         operations=[operation],
         progress=progress,
+        seeds="public",  # validation seeds are tuning seeds: the public rule, reproducible across selections
     )
     seeds = range(VALIDATION_SEED, VALIDATION_SEED + episodes)
     records = [

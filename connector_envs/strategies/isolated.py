@@ -4,30 +4,46 @@
 policy (``policy:PATH/model.zip``) or any class a user brings (``py:package.module:Class``, constructed with
 ``seed=``).
 
-:class:`IsolatedStrategy` runs it in a child process started with ``spawn`` (a fresh interpreter: no copy
-of the runner's memory, so no env, no cached env and no caller's frame is reachable from it). The pipe
-protocol is small: the parent sends ``("new", name, seed)``, ``("reset", obs, public_info)`` and
+:class:`IsolatedStrategy` runs it in a process of its own, one per trial, forked from a clean server
+process (``forkserver``: a fresh interpreter that imported only numpy and this module; no copy of the
+runner's memory, so no env, no cached env, no secret and no caller's frame is reachable from it, and
+nothing carries over from one trial to the next). Before the submitter's code is imported the process is
+confined (:mod:`~connector_envs.strategies.sandbox`: another uid when the runner is root, Landlock, limits).
+A process for the next trial is started ahead (:func:`_take_process`), so a trial does not wait for one.
+
+The pipe protocol is small: the parent sends ``("new", seed)``, ``("reset", obs, public_info)`` and
 ``("act", obs, public_info)``; the child answers with raw bytes only, a tag byte and its payload (``b"O"``
-ok, ``b"A"`` + an action as float64 bytes, ``b"E"`` + an error message), so the parent never unpickles
-anything the strategy's process made.
-One child per runner process serves its trials one after another (a new strategy object per trial).
+ok, ``b"A"`` + an action as float64 bytes, ``b"E"`` + an error message), at most :data:`MAX_REPLY` bytes,
+so the parent never unpickles anything the strategy's process made and never allocates what it claims.
 """
 
 from __future__ import annotations
 
+import functools
 import importlib
+import json
 import multiprocessing
 import os
+import shutil
+import signal
+import tempfile
+import time
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..contract import ACTION_SIZE, public
+from . import sandbox
 from .search import STRATEGIES
 
 #: Seconds a child may take to answer one message before it is killed (a hung strategy fails its trial).
 TIMEOUT = 60.0
+#: The default wall-clock cap of one trial (an honest trial takes seconds; the slowest ~10 s).
+TRIAL_TIMEOUT = 600.0
+#: The longest reply the parent reads from a strategy's process.
+MAX_REPLY = 1 << 16
 
 
 class StrategyError(RuntimeError):
@@ -65,12 +81,18 @@ def make_strategy(name: str, seed: int) -> Any:
     return getattr(importlib.import_module(module), cls)(seed=seed)
 
 
-def _serve(conn: Any) -> None:  # pragma: no cover - runs in the child process
+def _serve(conn: Any, name: str, scratch: str, readable: list[str], limits: sandbox.Limits, drop_uid: bool) -> None:  # pragma: no cover - runs in the child process
     # one observation at a time gains nothing from parallel math, and torch's default thread pool beside
     # other busy processes costs ~10x per step (a learned policy: 14 ms -> 1.4 ms on 2 loaded cores); set
     # before anything imports torch here
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = "1"
+    try:
+        boundary = sandbox.confine(Path(scratch), [Path(p) for p in readable], limits, drop_uid)
+    except Exception as exc:  # never run the submitter's code unconfined
+        conn.send_bytes(b"E" + f"the sandbox could not be set up: {type(exc).__name__}: {exc}".encode()[:2000])
+        return
+    conn.send_bytes(b"O" + json.dumps(boundary.__dict__).encode())
     strategy = None
     while True:
         try:
@@ -80,7 +102,7 @@ def _serve(conn: Any) -> None:  # pragma: no cover - runs in the child process
         try:
             kind = msg[0]
             if kind == "new":
-                strategy = make_strategy(msg[1], msg[2])
+                strategy = make_strategy(name, msg[1])
                 conn.send_bytes(b"O")
             elif kind == "reset":
                 assert strategy is not None, "reset before new"
@@ -96,76 +118,176 @@ def _serve(conn: Any) -> None:  # pragma: no cover - runs in the child process
             conn.send_bytes(b"E" + f"{type(exc).__name__}: {exc}".encode()[:2000])
 
 
-class StrategyServer:
-    """One child process that runs strategies for this process (started on first use)."""
+def _context() -> Any:
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["numpy", __name__])
+    return ctx
 
-    def __init__(self) -> None:
-        ctx = multiprocessing.get_context("spawn")
+
+def _fresh_forkserver() -> None:  # pragma: no cover - runs in forked children
+    """A forked process (a pool worker) starts its own fork server instead of using its parent's: the
+    inherited one's state belongs to the parent (``waitpid`` on it fails here)."""
+    from multiprocessing import forkserver
+
+    server = forkserver.ForkServer()
+    forkserver._forkserver = server  # type: ignore[attr-defined]
+    for fn in ("ensure_running", "get_inherited_fds", "connect_to_new_process", "set_forkserver_preload"):
+        setattr(forkserver, fn, getattr(server, fn))
+
+
+os.register_at_fork(after_in_child=_fresh_forkserver)
+
+
+def readable_for(name: str) -> list[str]:
+    """What the process of strategy ``name`` may read (:func:`sandbox.read_roots`, and a policy's folder and
+    the one above it, where its run's config lives)."""
+    extra: list[Path] = []
+    if name.startswith("policy:"):
+        from .shipped import resolve_policy
+
+        model = resolve_policy(name.removeprefix("policy:")).resolve()
+        extra = [model.parent, model.parent.parent]
+    return [str(p) for p in sandbox.read_roots(extra)]
+
+
+@functools.cache
+def _can_drop_uid(readable: tuple[str, ...]) -> bool:
+    return sandbox.can_drop_uid([Path(p) for p in readable]) and sandbox.open_to_others(
+        Path(tempfile.gettempdir())
+    )
+
+
+class StrategyProcess:
+    """One confined process for one trial of strategy ``name`` (started at once; :meth:`ready` waits for its
+    sandbox)."""
+
+    def __init__(self, name: str, limits: sandbox.Limits | None = None) -> None:
+        self.name, self.owner = name, os.getpid()
+        self.scratch = Path(tempfile.mkdtemp(prefix="connector-envs-trial-"))
+        readable = readable_for(name)
+        drop_uid = _can_drop_uid(tuple(readable))
+        if drop_uid:
+            os.chown(self.scratch, sandbox.NOBODY, sandbox.NOBODY)
+        ctx = _context()
         self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_serve, args=(child,), daemon=True)
+        self.process = ctx.Process(
+            target=_serve,
+            args=(child, name, str(self.scratch), [*readable, str(self.scratch)], limits or sandbox.Limits(), drop_uid),
+            daemon=True,
+        )
         self.process.start()
-        self.owner = os.getpid()  # a forked worker inherits this object but may not use its child
         child.close()
+        self.boundary: dict[str, Any] | None = None
 
-    def request(self, *msg: Any) -> bytes:
+    def ready(self, deadline: float) -> None:
+        """Wait for the sandbox (its description in :attr:`boundary`).
+
+        Raises:
+            StrategyError: the process died, did not answer, or could not be confined.
+        """
+        if self.boundary is None:
+            payload = self._reply("start", deadline)
+            self.boundary = json.loads(payload.decode())
+
+    def _reply(self, what: str, deadline: float) -> bytes:
+        wait = min(TIMEOUT, deadline - time.monotonic())
         try:
-            self.conn.send(msg)
-            if not self.conn.poll(TIMEOUT):
+            if wait <= 0 or not self.conn.poll(wait):
                 self.close()
-                raise StrategyError(f"the strategy did not answer {msg[0]!r} within {TIMEOUT:g} s")
-            reply = self.conn.recv_bytes()
+                capped = deadline - time.monotonic() <= 0
+                raise StrategyError(
+                    "the trial ran past its wall-clock cap"
+                    if capped
+                    else f"the strategy did not answer {what!r} within {TIMEOUT:g} s"
+                )
+            reply = self.conn.recv_bytes(MAX_REPLY)
         except (EOFError, OSError, BrokenPipeError) as exc:
             self.close()
-            raise StrategyError(f"the strategy's process died ({exc!r})") from exc
+            raise StrategyError(f"the strategy's process died or answered too much ({exc!r})") from exc
         tag, payload = reply[:1], reply[1:]
         if tag == b"E":
             raise StrategyError(payload.decode(errors="replace"))
-        if tag not in (b"O", b"A") or (tag == b"A") != (msg[0] == "act"):
+        if tag not in (b"O", b"A") or (tag == b"A") != (what == "act"):
             self.close()  # out of step with the protocol: never read from it again
-            raise StrategyError(f"the strategy answered {msg[0]!r} with something that is not an action")
+            raise StrategyError(f"the strategy answered {what!r} with something that is not an action")
         return payload
 
-    @property
-    def alive(self) -> bool:
-        return self.process.is_alive()
+    def request(self, deadline: float, *msg: Any) -> bytes:
+        self.ready(deadline)
+        try:
+            self.conn.send(msg)
+        except (OSError, BrokenPipeError) as exc:
+            self.close()
+            raise StrategyError(f"the strategy's process died ({exc!r})") from exc
+        return self._reply(msg[0], deadline)
 
     def close(self) -> None:
+        """Kill the process and everything it started (its process group), remove its scratch folder."""
+        if self.process.pid is not None:
+            try:
+                os.killpg(self.process.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
         if self.process.is_alive():
             self.process.kill()
         self.process.join(timeout=5)
         self.conn.close()
+        shutil.rmtree(self.scratch, ignore_errors=True)
 
 
-_SERVER: StrategyServer | None = None
+_SPARE: StrategyProcess | None = None
 
 
-def _server() -> StrategyServer:
-    global _SERVER
-    if _SERVER is None or _SERVER.owner != os.getpid() or not _SERVER.alive:
-        _SERVER = StrategyServer()
-    return _SERVER
+def _take_process(name: str) -> StrategyProcess:
+    """A started process for strategy ``name``, and a new one started ahead for the next trial (the next trial
+    is mostly of the same strategy: a batch runs consecutive trials of one)."""
+    global _SPARE
+    spare = _SPARE
+    _SPARE = None
+    if spare is None or spare.name != name or spare.owner != os.getpid() or not spare.process.is_alive():
+        if spare is not None and spare.owner == os.getpid():
+            spare.close()
+        spare = StrategyProcess(name)
+    _SPARE = StrategyProcess(name)
+    return spare
+
+
+def close_spare() -> None:
+    """Stop the process started ahead (at the end of a run)."""
+    global _SPARE
+    if _SPARE is not None and _SPARE.owner == os.getpid():
+        _SPARE.close()
+    _SPARE = None
 
 
 class IsolatedStrategy:
-    """The strategy ``name`` (seeded) running in this process's :class:`StrategyServer`: it receives the
-    observation and :data:`~connector_envs.contract.PUBLIC_INFO` only, and its actions are checked
-    (shape, finite) before they reach the env."""
+    """The strategy ``name`` (seeded) in a confined process of its own (:class:`StrategyProcess`): it
+    receives the observation and :data:`~connector_envs.contract.PUBLIC_INFO` only, and its actions are
+    checked (shape, finite) before they reach the env. ``deadline`` (``time.monotonic()``) caps the whole
+    trial; :meth:`close` ends the process (the runner does after each trial)."""
 
     privileged = False
 
-    def __init__(self, name: str, seed: int = 0):
+    def __init__(self, name: str, seed: int = 0, deadline: float | None = None):
         if not is_strategy_name(name):
             raise KeyError(f"unknown strategy {name!r}; valid: {VALID_NAMES}")
         self.name = name
-        self.server = _server()
-        self.server.request("new", name, seed)
+        self.deadline = time.monotonic() + TRIAL_TIMEOUT if deadline is None else deadline
+        self.server = _take_process(name)
+        self.server.request(self.deadline, "new", seed)
+
+    @property
+    def boundary(self) -> dict[str, Any]:
+        """What confined the strategy's process (:class:`~connector_envs.strategies.sandbox.Boundary`)."""
+        assert self.server.boundary is not None
+        return self.server.boundary
 
     def reset(self, obs: np.ndarray, info: Mapping[str, Any]) -> None:
-        self.server.request("reset", np.asarray(obs, dtype=np.float32).tobytes(), public(dict(info)))
+        self.server.request(self.deadline, "reset", np.asarray(obs, dtype=np.float32).tobytes(), public(dict(info)))
 
     def act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> np.ndarray:
         reply = self.server.request(
-            "act", np.asarray(obs, dtype=np.float32).tobytes(), public(dict(info or {}))
+            self.deadline, "act", np.asarray(obs, dtype=np.float32).tobytes(), public(dict(info or {}))
         )
         if len(reply) != 8 * ACTION_SIZE:
             self.server.close()  # out of step with the protocol: never read from it again
@@ -176,3 +298,20 @@ class IsolatedStrategy:
         if not np.all(np.isfinite(action)):
             raise StrategyError(f"the strategy's action is not finite: {action}")
         return action
+
+    def close(self) -> None:
+        self.server.close()
+
+
+def probe_strategy(name: str) -> dict[str, Any]:
+    """Construct strategy ``name`` once in its confined process (before a run, so that a name that cannot be
+    imported or constructed is an error of the run, not 100 failed trials). Returns its boundary.
+
+    Raises:
+        StrategyError: the strategy cannot be constructed there (the message says why).
+    """
+    strategy = IsolatedStrategy(name, 0, deadline=time.monotonic() + 2 * TIMEOUT)
+    try:
+        return strategy.boundary
+    finally:
+        strategy.close()
