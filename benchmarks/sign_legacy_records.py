@@ -41,7 +41,10 @@ def _is_record(data: object) -> bool:
 def main() -> int:
     tracked = subprocess.run(
         ["git", "ls-files", "baselines", "benchmarks/reference_trials.jsonl"],
-        cwd=ROOT, capture_output=True, text=True, check=True,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout.split()
     files = [ROOT / f for f in tracked if f.endswith("trials.jsonl") and not f.endswith("stale.jsonl")]
     for path in files:

@@ -140,7 +140,6 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.compact:
         from .benchmark.records import compact_records
-
         from .benchmark.store import exclusive
 
         if not out.is_dir():

@@ -154,11 +154,19 @@ def test_the_store_counts_each_trial_once_and_survives_bad_lines(tmp_path):
         _record_line(7, key, translation_error=float("nan")),  # NaN error of a trial without a fault
         '{"seed": ' + "9" * 5000 + "}",  # an integer Python refuses to parse
     ]
-    path.write_bytes(("\n".join(lines) + "\n").encode() + b"\xff\xfe not utf-8\n" + _record_line(4, key).encode())
+    path.write_bytes(
+        ("\n".join(lines) + "\n").encode() + b"\xff\xfe not utf-8\n" + _record_line(4, key).encode()
+    )
     records = load_records(path)
     assert sorted(r.seed for r in records) == [0, 3, 4]
     assert aggregate(records)["trials"] == 3
     assert 0 not in [r.steps for r in records] and all(math.isfinite(r.translation_error) for r in records)
+    problems: list[str] = []
+    load_records(path, problems)
+    assert "line 7: not signed by this folder's runner (no valid mac)" in problems
+    assert any(p.startswith("line 8: steps") for p in problems)
+    assert any(p.startswith("line 9: translation_error nan") for p in problems)
+    assert "line 10: not JSON (cut short, or not UTF-8)" in problems
     from connector_envs.benchmark.store import repair
 
     with pytest.warns(UserWarning, match="8 lines are not trial records") as caught:
@@ -166,12 +174,6 @@ def test_the_store_counts_each_trial_once_and_survives_bad_lines(tmp_path):
     said = str(caught[0].message)  # each named with its line and why (its trial runs again)
     assert "line 3: field 'success' is 'yes', not a bool" in said and "line 4: field 'steps'" in said
     assert "line 6: not JSON" in said
-    problems: list[str] = []
-    load_records(path, problems)
-    assert "line 7: not signed by this folder's runner (no valid mac)" in problems
-    assert any(p.startswith("line 8: steps") for p in problems)
-    assert any(p.startswith("line 9: translation_error nan") for p in problems)
-    assert "line 10: not JSON (cut short, or not UTF-8)" in problems
     # positive control: the unsigned line is a good record under the key it would need
     assert check_record(_record_line(5, key), key)[0] is not None
     text = path.read_text()  # the torn and non-UTF-8 lines are gone, the unknown field is not
@@ -212,7 +214,9 @@ def test_reused_records_are_copied_not_run_again(tmp_path):
     with pytest.raises(FileNotFoundError, match="no trial records to reuse"):
         run_leaderboard(tmp_path / "bad", strategies=["grid"], reuse=[tmp_path / "absent.jsonl"], **kw)
     assert not (tmp_path / "bad").exists()
-    sealed = run_leaderboard(tmp_path / "sealed", strategies=["grid"], reuse=[earlier], **{**kw, "seeds": "sealed"})
+    sealed = run_leaderboard(
+        tmp_path / "sealed", strategies=["grid"], reuse=[earlier], **{**kw, "seeds": "sealed"}
+    )
     assert sealed["settings"]["reused"] == 0 and sealed["trials"] == 2  # public trials are not its trials
     # --reuse accepts only records it can verify: a forged line in the source folder is not copied
     forged = tmp_path / "forged"
@@ -226,7 +230,13 @@ def test_reused_records_are_copied_not_run_again(tmp_path):
 
 
 def test_worker_processes_give_the_same_records_as_one_worker(tmp_path):
-    kw = {"tasks": ["lego_figure"], "strategies": ["hybrid"], "trials": 1, "progress": False, "seeds": "public"}
+    kw = {
+        "tasks": ["lego_figure"],
+        "strategies": ["hybrid"],
+        "trials": 1,
+        "progress": False,
+        "seeds": "public",
+    }
     run_leaderboard(tmp_path / "one", workers=1, **kw)
     run_leaderboard(tmp_path / "two", workers=2, **kw)
 

@@ -150,7 +150,15 @@ def run_leaderboard(
                     bar.update(len(records))
 
                 run_batches(
-                    batches_of(todo), perturbation, workers, backend, write, isolate, secret, trial_timeout, lock_fd
+                    batches_of(todo),
+                    perturbation,
+                    workers,
+                    backend,
+                    write,
+                    isolate,
+                    secret,
+                    trial_timeout,
+                    lock_fd,
                 )
         finally:
             restore_runner(previous)

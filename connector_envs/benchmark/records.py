@@ -90,14 +90,20 @@ def check_record(line: str, key: bytes | None) -> tuple[TrialRecord | None, str]
             return None, f"no field {name!r}"
         value = data[name]
         if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
-            return None, f"field {name!r} is {str(value)[:40]!r}, not a {' or '.join(t.__name__ for t in types)}"
+            return (
+                None,
+                f"field {name!r} is {str(value)[:40]!r}, not a {' or '.join(t.__name__ for t in types)}",
+            )
         values[name] = value
     record = TrialRecord(**values)
     why = _out_of_range(record)
     if why:
         return None, why
     if not verified(data, key):
-        return None, "not signed by this folder's runner (no valid mac)" if key else "no records key to verify it"
+        return (
+            None,
+            "not signed by this folder's runner (no valid mac)" if key else "no records key to verify it",
+        )
     return record, ""
 
 

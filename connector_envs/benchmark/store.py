@@ -82,7 +82,9 @@ def copy_records(
     key = folder_key(path, create=True)
     for source in sources:
         if folder_key(Path(source)) is None:
-            warnings.warn(f"{source}: no records key beside it, so no record of it can be verified", stacklevel=2)
+            warnings.warn(
+                f"{source}: no records key beside it, so no record of it can be verified", stacklevel=2
+            )
             continue
         for r in load_records(Path(source)):
             if (

@@ -81,7 +81,9 @@ def make_strategy(name: str, seed: int) -> Any:
     return getattr(importlib.import_module(module), cls)(seed=seed)
 
 
-def _serve(conn: Any, name: str, scratch: str, readable: list[str], limits: sandbox.Limits, drop_uid: bool) -> None:  # pragma: no cover - runs in the child process
+def _serve(
+    conn: Any, name: str, scratch: str, readable: list[str], limits: sandbox.Limits, drop_uid: bool
+) -> None:  # pragma: no cover - runs in the child process
     # one observation at a time gains nothing from parallel math, and torch's default thread pool beside
     # other busy processes costs ~10x per step (a learned policy: 14 ms -> 1.4 ms on 2 loaded cores); set
     # before anything imports torch here
@@ -90,7 +92,9 @@ def _serve(conn: Any, name: str, scratch: str, readable: list[str], limits: sand
     try:
         boundary = sandbox.confine(Path(scratch), [Path(p) for p in readable], limits, drop_uid)
     except Exception as exc:  # never run the submitter's code unconfined
-        conn.send_bytes(b"E" + f"the sandbox could not be set up: {type(exc).__name__}: {exc}".encode()[:2000])
+        conn.send_bytes(
+            b"E" + f"the sandbox could not be set up: {type(exc).__name__}: {exc}".encode()[:2000]
+        )
         return
     conn.send_bytes(b"O" + json.dumps(boundary.__dict__).encode())
     strategy = None
@@ -172,7 +176,14 @@ class StrategyProcess:
         self.conn, child = ctx.Pipe()
         self.process = ctx.Process(
             target=_serve,
-            args=(child, name, str(self.scratch), [*readable, str(self.scratch)], limits or sandbox.Limits(), drop_uid),
+            args=(
+                child,
+                name,
+                str(self.scratch),
+                [*readable, str(self.scratch)],
+                limits or sandbox.Limits(),
+                drop_uid,
+            ),
             daemon=True,
         )
         self.process.start()
@@ -283,7 +294,9 @@ class IsolatedStrategy:
         return self.server.boundary
 
     def reset(self, obs: np.ndarray, info: Mapping[str, Any]) -> None:
-        self.server.request(self.deadline, "reset", np.asarray(obs, dtype=np.float32).tobytes(), public(dict(info)))
+        self.server.request(
+            self.deadline, "reset", np.asarray(obs, dtype=np.float32).tobytes(), public(dict(info))
+        )
 
     def act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> np.ndarray:
         reply = self.server.request(
