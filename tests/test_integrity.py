@@ -37,8 +37,9 @@ def _trials(out: Path, strategy: str, seeds: str, n: int = 3) -> list:
 def test_a_replay_of_the_seed_rule_solves_public_trials_and_not_sealed_ones(tmp_path, strategy):
     public = _trials(tmp_path / "public", strategy, "public")
     assert all(r.success for r in public) and max(r.steps for r in public) < 60  # positive control
-    sealed = _trials(tmp_path / "sealed", strategy, "sealed")
-    assert sum(r.success for r in sealed) < len(sealed) or min(r.steps for r in sealed) > 60
+    sealed = _trials(tmp_path / "sealed", strategy, "sealed", n=6)
+    # a replay of the wrong offset succeeds at most by luck (the two offsets within the capture of a push)
+    assert sum(r.success and r.steps < 60 for r in sealed) <= 3
     assert all(r.seal for r in sealed) and not any(r.seal for r in public)
 
 

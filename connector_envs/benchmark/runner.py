@@ -20,6 +20,7 @@ from ..strategies.isolated import (
     close_spare,
     is_strategy_name,
     make_strategy,
+    start_ahead,
 )
 from ..strategies.sandbox import die_with_parent
 from ..task import load_task
@@ -126,7 +127,11 @@ def run_batch(
     isolate: bool = True,
     secret: bytes | None = None,
     trial_timeout: float = TRIAL_TIMEOUT,
+    ahead: bool = True,
 ) -> list[TrialRecord]:
+    """``keys``' trials one after another; ``ahead``: start each next trial's strategy process during a trial
+    (:func:`~connector_envs.strategies.isolated.start_ahead`)."""
+    start_ahead(ahead)
     try:
         return [run_trial(k, perturbation, isolate, secret, trial_timeout) for k in keys]
     finally:
@@ -193,7 +198,8 @@ def run_batches(
 ) -> None:
     """Run every batch and hand each batch's records to ``write`` (in order for the pools). A pool whose
     worker died is replaced and the unfinished batches resubmitted (:data:`POOL_RETRIES` times)."""
-    args = (perturbation, isolate, secret, trial_timeout)
+    # the next trial's process is started ahead only where a core is free for it (start_ahead)
+    args = (perturbation, isolate, secret, trial_timeout, workers < (os.cpu_count() or 1))
     if backend == "ray":
         _run_ray(batches, workers, write, args)
     elif workers == 1:

@@ -27,6 +27,7 @@ import os
 import shutil
 import signal
 import tempfile
+import threading
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -96,6 +97,7 @@ def _serve(
             b"E" + f"the sandbox could not be set up: {type(exc).__name__}: {exc}".encode()[:2000]
         )
         return
+    _warm(name)  # while the process waits as the next trial's, not during a trial
     conn.send_bytes(b"O" + json.dumps(boundary.__dict__).encode())
     strategy = None
     while True:
@@ -122,9 +124,24 @@ def _serve(
             conn.send_bytes(b"E" + f"{type(exc).__name__}: {exc}".encode()[:2000])
 
 
+def _warm(name: str) -> None:  # pragma: no cover - runs in the child process
+    """Import what strategy ``name`` needs before its trial: a ``py:`` strategy's module (not constructed:
+    the trial constructs it once), a policy's network (read once per process; importing torch and reading
+    the file is most of a policy trial's start). A failure is left for the trial to report."""
+    try:
+        if name.startswith("py:"):
+            importlib.import_module(name.removeprefix("py:").split(":")[0])
+        elif name.startswith("policy:"):
+            make_strategy(name, 0)
+    except Exception:
+        pass
+
+
 def _context() -> Any:
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["numpy", __name__])
+    # "__main__": the runner's main module is imported once by the fork server, not by every trial's process
+    # (multiprocessing re-imports it in each child otherwise: ~80 ms a trial for a script importing the env)
+    ctx.set_forkserver_preload(["__main__", "numpy", __name__])
     return ctx
 
 
@@ -232,8 +249,10 @@ class StrategyProcess:
             raise StrategyError(f"the strategy's process died ({exc!r})") from exc
         return self._reply(msg[0], deadline)
 
-    def close(self) -> None:
-        """Kill the process and everything it started (its process group), remove its scratch folder."""
+    def close(self, wait: bool = True) -> None:
+        """Kill the process and everything it started (its process group), remove its scratch folder; with
+        ``wait`` False the killing is done now and the reaping in a background thread (off the trial's
+        time)."""
         if self.process.pid is not None:
             try:
                 os.killpg(self.process.pid, signal.SIGKILL)
@@ -241,34 +260,76 @@ class StrategyProcess:
                 pass
         if self.process.is_alive():
             self.process.kill()
+        if wait:
+            self._reap()
+        else:
+            threading.Thread(target=self._reap, daemon=True).start()
+
+    def _reap(self) -> None:
         self.process.join(timeout=5)
         self.conn.close()
         shutil.rmtree(self.scratch, ignore_errors=True)
 
 
-_SPARE: StrategyProcess | None = None
+class _Ahead:
+    """A :class:`StrategyProcess` being started in a background thread (the next trial's)."""
+
+    def __init__(self, name: str) -> None:
+        self.name, self.owner = name, os.getpid()
+        self.process: StrategyProcess | None = None
+        self.thread = threading.Thread(target=self._start, daemon=True)
+        self.thread.start()
+
+    def _start(self) -> None:
+        try:
+            self.process = StrategyProcess(self.name)
+        except Exception:  # the trial that takes it starts its own and sees the error there
+            self.process = None
+
+    def take(self) -> StrategyProcess | None:
+        self.thread.join()
+        return self.process
+
+
+_AHEAD: _Ahead | None = None
+#: Whether the next trial's process is started during a trial (:func:`start_ahead`).
+_START_AHEAD = True
+
+
+def start_ahead(enabled: bool) -> None:
+    """Start the next trial's process during a trial (True) or when the trial begins (False). Ahead pays where
+    a core is free (one worker on 2 cores: 1.13x the in-process time against 1.46x), and costs where every
+    core runs a worker (2 on 2: 1.68x against 1.45x): measured with ``benchmarks/isolation_overhead.py``."""
+    global _START_AHEAD
+    _START_AHEAD = enabled
+    if not enabled:
+        close_spare()
 
 
 def _take_process(name: str) -> StrategyProcess:
-    """A started process for strategy ``name``, and a new one started ahead for the next trial (the next trial
-    is mostly of the same strategy: a batch runs consecutive trials of one)."""
-    global _SPARE
-    spare = _SPARE
-    _SPARE = None
-    if spare is None or spare.name != name or spare.owner != os.getpid() or not spare.process.is_alive():
-        if spare is not None and spare.owner == os.getpid():
-            spare.close()
-        spare = StrategyProcess(name)
-    _SPARE = StrategyProcess(name)
-    return spare
+    """A started process for strategy ``name`` (and, with :func:`start_ahead`, a new one started for the next
+    trial, which is mostly of the same strategy: a batch runs consecutive trials of one)."""
+    global _AHEAD
+    ahead, _AHEAD = _AHEAD, None
+    process = ahead.take() if ahead is not None and ahead.owner == os.getpid() else None
+    if process is not None and (ahead.name != name or not process.process.is_alive()):
+        process.close()
+        process = None
+    if process is None:
+        process = StrategyProcess(name)
+    if _START_AHEAD:
+        _AHEAD = _Ahead(name)
+    return process
 
 
 def close_spare() -> None:
-    """Stop the process started ahead (at the end of a run)."""
-    global _SPARE
-    if _SPARE is not None and _SPARE.owner == os.getpid():
-        _SPARE.close()
-    _SPARE = None
+    """Stop the process started ahead (at the end of a batch; before a pool forks its workers)."""
+    global _AHEAD
+    ahead, _AHEAD = _AHEAD, None
+    if ahead is not None and ahead.owner == os.getpid():
+        process = ahead.take()
+        if process is not None:
+            process.close()
 
 
 class IsolatedStrategy:
@@ -313,7 +374,8 @@ class IsolatedStrategy:
         return action
 
     def close(self) -> None:
-        self.server.close()
+        """End the strategy's process (reaped in the background)."""
+        self.server.close(wait=False)
 
 
 def probe_strategy(name: str) -> dict[str, Any]:
@@ -327,4 +389,5 @@ def probe_strategy(name: str) -> dict[str, Any]:
     try:
         return strategy.boundary
     finally:
-        strategy.close()
+        strategy.server.close()
+        close_spare()  # no thread of this process may be starting one when a pool forks
