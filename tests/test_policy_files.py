@@ -105,3 +105,65 @@ def test_convert_policy_with_trust_writes_npz_that_loads(run, tmp_path):
     assert not (run / "vecnormalize.pkl").exists()
     policy = TrainedPolicy(run / "model.zip")
     assert policy.stats is not None and np.allclose(policy.stats.mean, 0.5)
+
+
+def _rewrite(model: Path, **members: bytes) -> None:
+    with zipfile.ZipFile(model) as z:
+        files = {n: z.read(n) for n in z.namelist()}
+    with zipfile.ZipFile(model, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, content in {**files, **members}.items():
+            z.writestr(name, content)
+
+
+def test_a_model_that_inflates_past_its_bound_is_refused_before_it_is_read(run):
+    from connector_envs.strategies import policy_files
+
+    TrainedPolicy(run / "model.zip")  # positive control: the model as shipped loads
+    _rewrite(run / "model.zip", data=b" " * (policy_files.MAX_DATA_BYTES + 1))  # ~17 MB, ~20 kB zipped
+    assert (run / "model.zip").stat().st_size < 4 << 20  # a small file that would inflate to 17 MB
+    with pytest.raises(ValueError, match="inflates to .* bytes, more than"):
+        TrainedPolicy(run / "model.zip")
+
+
+def test_a_network_too_large_to_be_a_policy_is_refused_before_it_is_built(run, monkeypatch):
+    import yaml
+
+    from connector_envs.strategies import learned
+
+    config = yaml.safe_load((run / "config.yml").read_text())
+    config["hyperparams"]["policy_kwargs"] = {"net_arch": [30000, 30000]}  # ~1e9 parameters: 3.7 GB
+    (run / "config.yml").write_text(yaml.safe_dump(config))
+    built = []
+    monkeypatch.setattr("torch.nn.Linear.__init__", lambda *a, **k: built.append(a) or None)
+    learned._network.cache_clear()
+    with pytest.raises(ValueError, match="parameters, more than"):
+        TrainedPolicy(run / "model.zip")
+    assert built == []  # refused before any layer was allocated
+    config["hyperparams"]["policy_kwargs"] = {"net_arch": "[64, 64]"}
+    (run / "config.yml").write_text(yaml.safe_dump(config))
+    with pytest.raises(ValueError, match="not a list of layer widths"):
+        TrainedPolicy(run / "model.zip")
+
+
+@pytest.mark.parametrize("bad", ["nan_mean", "negative_var", "shape"])
+def test_statistics_that_are_not_statistics_are_refused(run, bad):
+    from connector_envs.strategies.policy_files import ObservationStats
+
+    stats = ObservationStats.load(run / "vecnormalize.npz")  # positive control: the shipped ones load
+    mean, var = stats.mean.copy(), stats.var.copy()
+    if bad == "nan_mean":
+        mean[0] = np.nan
+    elif bad == "negative_var":
+        var[3] = -1.0
+    else:
+        var = var[:-1]
+    np.savez(
+        run / "vecnormalize.npz",
+        mean=mean,
+        var=var,
+        clip=stats.clip,
+        epsilon=stats.epsilon,
+        count=stats.count,
+    )
+    with pytest.raises(ValueError, match="not observation statistics"):
+        ObservationStats.load(run / "vecnormalize.npz")

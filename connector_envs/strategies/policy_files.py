@@ -19,6 +19,7 @@ the user says they trust.
 from __future__ import annotations
 
 import io
+import itertools
 import json
 import warnings
 import zipfile
@@ -62,8 +63,30 @@ class ObservationStats:
 
     @classmethod
     def load(cls, path: Path) -> ObservationStats:
+        """Read statistics saved by :meth:`save`.
+
+        Raises:
+            ValueError: they are not statistics: mean and variance not finite 1-D arrays of one length, a
+                negative variance, or a clip / epsilon that is not a finite positive / non-negative number.
+        """
         with np.load(path, allow_pickle=False) as f:
-            return cls(f["mean"], f["var"], float(f["clip"]), float(f["epsilon"]), float(f["count"]))
+            stats = cls(f["mean"], f["var"], float(f["clip"]), float(f["epsilon"]), float(f["count"]))
+        ok = (
+            stats.mean.ndim == 1
+            and stats.mean.shape == stats.var.shape
+            and np.all(np.isfinite(stats.mean))
+            and np.all(np.isfinite(stats.var))
+            and np.all(stats.var >= 0)
+            and np.isfinite(stats.clip)
+            and stats.clip > 0
+            and np.isfinite(stats.epsilon)
+            and stats.epsilon >= 0
+        )
+        if not ok:
+            raise ValueError(
+                f"{path}: not observation statistics (non-finite or negative variance, or bad shape)"
+            )
+        return stats
 
     @classmethod
     def of(cls, vec_normalize: Any) -> ObservationStats:
@@ -138,17 +161,47 @@ def trained_perturbation(config: dict[str, Any]) -> float:
     return float((hp.get("env_kwargs") or {}).get("perturbation", EnvConfig.perturbation))
 
 
+#: The most a model zip's members may inflate to (bytes): its JSON ``data`` and its weights.
+MAX_DATA_BYTES, MAX_WEIGHTS_BYTES = 16 << 20, 512 << 20
+#: The most parameters a rebuilt network may have (the shipped ones have ~10^4).
+MAX_PARAMETERS = 50_000_000
+
+
 def _read_model(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
-    """An SB3 zip's JSON ``data`` and its policy state dict (tensors only)."""
+    """An SB3 zip's JSON ``data`` and its policy state dict (tensors only); members that would inflate past
+    :data:`MAX_DATA_BYTES` / :data:`MAX_WEIGHTS_BYTES` are refused before they are read."""
     import torch
 
     with zipfile.ZipFile(path) as z:
-        names = set(z.namelist())
-        if not {"data", "policy.pth"} <= names:
+        infos = {i.filename: i for i in z.infolist()}
+        if not {"data", "policy.pth"} <= set(infos):
             raise ValueError(f"{path} is not an SB3 model (no data / policy.pth)")
+        for name, limit in (("data", MAX_DATA_BYTES), ("policy.pth", MAX_WEIGHTS_BYTES)):
+            if infos[name].file_size > limit:
+                raise ValueError(
+                    f"{path}: {name} inflates to {infos[name].file_size} bytes, more than {limit} (refused)"
+                )
         data = json.loads(z.read("data"))
         state = torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu", weights_only=True)
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: its data is not a JSON object")
     return data, state
+
+
+def check_net_arch(path: Path, net_arch: Any, inputs: int, outputs: int) -> None:
+    """Refuse a ``net_arch`` that is not a list (or ``pi``/``vf`` dict) of positive layer widths, or whose
+    network would have more than :data:`MAX_PARAMETERS` parameters, before anything is allocated."""
+    branches = [net_arch.get("pi", []), net_arch.get("vf", [])] if isinstance(net_arch, dict) else [net_arch]
+    total = 0
+    for layers in branches:
+        if not isinstance(layers, list) or not all(isinstance(n, int) and 0 < n <= 1 << 16 for n in layers):
+            raise ValueError(f"{path}: net_arch {str(net_arch)[:80]} is not a list of layer widths (1-65536)")
+        widths = [inputs, *layers, outputs]
+        total += sum((a + 1) * b for a, b in itertools.pairwise(widths))
+    if total > MAX_PARAMETERS:
+        raise ValueError(
+            f"{path}: net_arch {str(net_arch)[:80]} makes {total} parameters, more than {MAX_PARAMETERS}"
+        )
 
 
 def load_policy(path: Path, algo: str | None = None, policy_kwargs: dict[str, Any] | None = None):
@@ -183,6 +236,12 @@ def load_policy(path: Path, algo: str | None = None, policy_kwargs: dict[str, An
             else None
         )
     obs_space, act_space = _space(data["observation_space"]), _space(data["action_space"])
+    check_net_arch(
+        path,
+        policy_kwargs.get("net_arch", [64, 64]),
+        int(np.prod(obs_space.shape)),
+        int(np.prod(act_space.shape)),
+    )
     if algo == "ppo":
         from stable_baselines3.common.policies import ActorCriticPolicy as Policy
     elif algo == "sac":
@@ -238,6 +297,7 @@ def load_actor(path: Path, actor_inputs: int, policy_kwargs: dict[str, Any] | No
     if "activation_fn" in kwargs:
         raise ValueError(f"{path}: an actor is rebuilt with SB3's default activation (Tanh) only")
     act_space = _space(data["action_space"])
+    check_net_arch(path, pi, actor_inputs, int(np.prod(act_space.shape)))
     policy_net = MlpExtractor(actor_inputs, {"pi": pi, "vf": []}, nn.Tanh, "cpu").policy_net
     action_net = nn.Linear(policy_net[-2].out_features if pi else actor_inputs, act_space.shape[0])
     for module, prefix in ((policy_net, "mlp_extractor.policy_net."), (action_net, "action_net.")):
