@@ -16,9 +16,11 @@ rotation that makes the normals opposite); :attr:`Pose.free_axis` names the unde
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+import heapq
+from collections import defaultdict
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -161,10 +163,11 @@ def align_graph(
 ) -> dict[str, Pose]:
     """The assembled pose of every part, in the frame of the root's first leaf, from eq. 1 alone.
 
-    Sub-assemblies are aligned bottom-up: a node's frame is its first child's frame, and its other children
-    are placed along a breadth-first spanning tree of its connection edges, each edge solved with all its
-    instances at once. A pose placed through an under-determined edge keeps ``free_axis`` set (in the root
-    frame), so callers can see where the canonical choice was used.
+    Sub-assemblies are aligned bottom-up (iteratively: any allowed depth; linear in the graph's size): a
+    node's frame is its first child's frame, and its other children are placed along a spanning tree of its
+    connection edges (always the first edge, in the graph's order, from a placed child to an unplaced one),
+    each edge solved with all its instances at once. A pose placed through an under-determined edge keeps
+    ``free_axis`` set (in the root frame), so callers can see where the canonical choice was used.
 
     Args:
         graph: A validated assembly graph.
@@ -177,48 +180,84 @@ def align_graph(
     def attach(ref: AttachmentRef) -> tuple[ArrayLike, ArrayLike]:
         return noise.get((ref.part, ref.point)) or graph.attachment(ref)
 
-    def frame(node: str) -> dict[str, Pose]:
+    # iterative and linear in the graph's size (a composition of any allowed depth; edges indexed once by the
+    # node whose children they join, instead of every node scanning every connection)
+    parent_of = {k: n for n, kids in graph.children.items() for k in kids}
+    edges_of: dict[str, list[Any]] = defaultdict(list)
+    for e in graph.connections:
+        a, b = e.nodes
+        if a in parent_of and parent_of.get(b) == parent_of[a]:
+            edges_of[parent_of[a]].append(e)
+    order, stack = [], [graph.root]
+    while stack:
+        node = stack.pop()
+        order.append(node)
+        stack.extend(graph.children.get(node, ()))
+    frames: dict[str, dict[str, Pose]] = {}
+    for node in reversed(order):  # every child before its parent
         kids = graph.children.get(node, ())
-        if not kids:
-            return {node: Pose.identity()}
-        sub = {k: frame(k) for k in kids}
-        placed: dict[str, Pose] = {kids[0]: Pose.identity()}
-        edges = [e for e in graph.connections if e.nodes[0] in sub and e.nodes[1] in sub]
-        while len(placed) < len(kids):
-            for e in edges:
-                a, b = e.nodes
-                if (a in placed) == (b in placed):
-                    continue
-                anchor, moving = (a, b) if a in placed else (b, a)
-                refs_anchor = [i.attachment_1 if anchor == a else i.attachment_2 for i in e.instances]
-                refs_moving = [i.attachment_2 if anchor == a else i.attachment_1 for i in e.instances]
-                anchor_frame = {p: placed[anchor].compose(q) for p, q in sub[anchor].items()}
-                xb, nb = _points_from(attach, refs_anchor, anchor_frame)
-                xa, na = _points_from(attach, refs_moving, sub[moving])
-                pose = align(xa, na, xb, nb, alpha)
-                if pose.free_axis is None and placed[anchor].free_axis is not None:
-                    # placed relative to something whose rotation was a canonical choice: say so
-                    pose = replace(pose, free_axis=placed[anchor].free_axis)
-                placed[moving] = pose
-                break
-            else:  # pragma: no cover - validate() guarantees connected children
-                raise ValueError(f"children of {node!r} are not connected")
-        return {p: placed[k].compose(q) for k in kids for p, q in sub[k].items()}
+        frames[node] = (
+            _place_children(node, kids, frames, edges_of[node], attach, alpha)
+            if kids
+            else {node: Pose.identity()}
+        )
+    return frames[graph.root]
 
-    return frame(graph.root)
+
+def _place_children(
+    node: str,
+    kids: Sequence[str],
+    frames: dict[str, dict[str, Pose]],
+    edges: list[Any],
+    attach: Callable[[AttachmentRef], tuple[ArrayLike, ArrayLike]],
+    alpha: float,
+) -> dict[str, Pose]:
+    """The poses of ``node``'s parts in its frame (its first child's): its other children placed one edge at a
+    time, always through the first edge (in the graph's order) that joins a placed child to an unplaced one."""
+    sub = {k: frames.pop(k) for k in kids}
+    placed: dict[str, Pose] = {kids[0]: Pose.identity()}
+    incident: dict[str, list[int]] = defaultdict(list)
+    for i, e in enumerate(edges):
+        incident[e.nodes[0]].append(i)
+        incident[e.nodes[1]].append(i)
+    frontier = list(incident[kids[0]])
+    heapq.heapify(frontier)
+    while len(placed) < len(kids):
+        if not frontier:  # pragma: no cover - validate() guarantees connected children
+            raise ValueError(f"children of {node!r} are not connected")
+        e = edges[heapq.heappop(frontier)]
+        a, b = e.nodes
+        if (a in placed) == (b in placed):
+            continue
+        anchor, moving = (a, b) if a in placed else (b, a)
+        refs_anchor = [i.attachment_1 if anchor == a else i.attachment_2 for i in e.instances]
+        refs_moving = [i.attachment_2 if anchor == a else i.attachment_1 for i in e.instances]
+        xb, nb = _points_from(attach, refs_anchor, sub[anchor], placed[anchor])
+        xa, na = _points_from(attach, refs_moving, sub[moving])
+        pose = align(xa, na, xb, nb, alpha)
+        if pose.free_axis is None and placed[anchor].free_axis is not None:
+            # placed relative to something whose rotation was a canonical choice: say so
+            pose = replace(pose, free_axis=placed[anchor].free_axis)
+        placed[moving] = pose
+        for i in incident[moving]:
+            heapq.heappush(frontier, i)
+    return {p: placed[k].compose(q) for k in kids for p, q in sub[k].items()}
 
 
 def _points_from(
     attach: Callable[[AttachmentRef], tuple[ArrayLike, ArrayLike]],
     refs: list[AttachmentRef],
     frame: Mapping[str, Pose],
+    offset: Pose | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """Positions and normals of ``refs``, mapped through each part's pose in ``frame``."""
+    """Positions and normals of ``refs``, mapped through each part's pose in ``frame`` (composed after
+    ``offset`` when given: only the parts referenced are composed, not the whole frame)."""
     pos, nrm = [], []
     for ref in refs:
         x, n = attach(ref)
-        pos.append(frame[ref.part].apply(x))
-        nrm.append(frame[ref.part].rotate(n))
+        pose = frame[ref.part] if offset is None else offset.compose(frame[ref.part])
+        pos.append(pose.apply(x))
+        nrm.append(pose.rotate(n))
     return np.array(pos), np.array(nrm)
 
 

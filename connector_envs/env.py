@@ -290,6 +290,9 @@ class AssemblyEnv(gym.Env):
             self._mechanics.fasten_as_designed(op, plan, self._design)
             self._op_success[op.index] = True
         self._begin(self._k, fresh=True)
+        # a start that is already unphysical (MuJoCo reset itself while settling, a part placed deep inside
+        # another, a non-finite state) is a simulator fault of this episode, truncated at its first step
+        self._fault = detect_fault(self.model, self.data, self.index, 0)
         self._noise_rng = np.random.default_rng(self.np_random.integers(2**63))  # seeded with the episode
         obs, info = self._observe(), self._info({})
         return obs, info
@@ -390,6 +393,9 @@ class AssemblyEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         if self._unstable:
             raise RuntimeError("the simulation went unstable; call reset()")
+        if self._fault:  # faulted at reset: the episode ends here, counted apart
+            self._unstable = True
+            return np.zeros(OBS_SIZE, dtype=np.float32), 0.0, False, True, self._info(zero_terms())
         plan, cfg, mech = self._plan(self._k), self.config, self._mechanics
         self.gripper.command(self.data, np.clip(action, -1.0, 1.0) * ACTION_SCALE)
         warnings_before = int(self.data.warning.number.sum())

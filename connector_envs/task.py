@@ -145,7 +145,9 @@ def load_task(name: str | os.PathLike[str], verify: bool = True) -> Task:
 
     Raises:
         UnknownTaskError: for a name that is neither a shipped task nor a task folder.
-        TaskIntegrityError: a file differs from the manifest (the message names it).
+        TaskIntegrityError: a file differs from the manifest (the message names it), or the folder has no
+            manifest (``verify`` True).
+        TaskFolderError: a part's mass, inertia or collision geometry is not physical (the message names it).
     """
     folder = Path(name)
     if isinstance(name, str) and name in TASKS:
@@ -158,6 +160,12 @@ def load_task(name: str | os.PathLike[str], verify: bool = True) -> Task:
             f"unknown task {str(name)!r}; valid tasks: {', '.join(TASKS)} (or a folder with task.json)"
         )
     if verify and os.environ.get(UNVERIFIED_ENV) != "1":
+        if not (folder / "manifest.json").is_file():
+            raise TaskIntegrityError(
+                f"{folder} has no manifest.json, so its files cannot be verified (build it with "
+                f"connector_envs.custom.build_custom_task or build_assets.write_manifest, or set {UNVERIFIED_ENV}=1 / "
+                "load_task(..., verify=False) for a folder you trust)"
+            )
         changed = changed_files(folder, graph_path)
         if changed:
             raise TaskIntegrityError(
@@ -184,18 +192,51 @@ def _inside(folder: Path, relative: str, what: str) -> Path:
     return target
 
 
+#: The largest coordinate (m) a part's collision geometry may have: a piece of furniture, not a planet.
+MAX_EXTENT = 10.0
+
+
+def _physical(folder: Path, pid: str, inertial: Inertial, collision: CollisionPieces) -> None:
+    """Refuse a part whose mass is not positive and finite, whose inertia or centre of mass is not finite (or
+    the inertia negative), or whose collision geometry is not finite within :data:`MAX_EXTENT`."""
+    where = f"{folder}/task.json: part {pid!r}"
+    if not (np.isfinite(inertial.mass) and inertial.mass > 0):
+        raise TaskFolderError(f"{where} has mass {inertial.mass!r}; a mass is positive and finite")
+    if not (np.all(np.isfinite(inertial.com)) and np.all(np.isfinite(inertial.inertia))):
+        raise TaskFolderError(f"{where}: its centre of mass or inertia is not finite")
+    if np.any(np.asarray(inertial.inertia)[:3] < 0):
+        raise TaskFolderError(f"{where}: its inertia has a negative moment")
+    for kind, values in (
+        ("boxes", collision.boxes),
+        ("cylinders", collision.cylinders),
+        *(("convex", v) for v in collision.convex),
+    ):
+        v = np.asarray(values, dtype=float)
+        if v.size and not (np.all(np.isfinite(v)) and np.abs(v).max() <= MAX_EXTENT):
+            raise TaskFolderError(
+                f"{where}: collision {kind} not finite within {MAX_EXTENT:g} m (largest {np.abs(v).max():.3g})"
+            )
+
+
 def _load_folder(folder: Path, graph: AssemblyGraph) -> Task:
     meta = json.loads((folder / "task.json").read_text())
     parts = {}
     for pid, p in meta["parts"].items():
         inertial = p["inertial"]
+        part_inertial = Inertial(
+            float(inertial["mass"]),
+            np.asarray(inertial["com"], dtype=float),
+            np.asarray(inertial["inertia"], dtype=float),
+        )
+        collision = CollisionPieces.from_json(
+            json.loads(_inside(folder, p["collision"], f"parts.{pid}.collision").read_text())
+        )
+        _physical(folder, pid, part_inertial, collision)
         parts[pid] = PartAsset(
             id=pid,
             visual=_inside(folder, p["visual"], f"parts.{pid}.visual"),
-            collision=CollisionPieces.from_json(
-                json.loads(_inside(folder, p["collision"], f"parts.{pid}.collision").read_text())
-            ),
-            inertial=Inertial(inertial["mass"], np.asarray(inertial["com"]), np.asarray(inertial["inertia"])),
+            collision=collision,
+            inertial=part_inertial,
             pose=_pose(p["pose"]),
             material=p.get("material", "wood"),
         )

@@ -149,3 +149,79 @@ def test_files_that_are_not_graphs_give_graph_errors(tmp_path):
     with pytest.raises(TypeError, match="path or parsed JSON"):
         load_graph(42)  # type: ignore[arg-type]
     assert AssemblyGraph.from_json(json.dumps(wide_graph(3, 2, 0))).parts  # positive control
+
+
+def recursive_align(g: AssemblyGraph, alpha: float = 1.0) -> dict:
+    """align_graph as it was written first (recursive; every node scans every connection): the reference the
+    iterative one must agree with exactly."""
+    from dataclasses import replace
+
+    from connector_envs.alignment import _points_from, align
+    from connector_envs.geometry import Pose
+
+    def frame(node):
+        kids = g.children.get(node, ())
+        if not kids:
+            return {node: Pose.identity()}
+        sub = {k: frame(k) for k in kids}
+        placed = {kids[0]: Pose.identity()}
+        edges = [e for e in g.connections if e.nodes[0] in sub and e.nodes[1] in sub]
+        while len(placed) < len(kids):
+            for e in edges:
+                a, b = e.nodes
+                if (a in placed) == (b in placed):
+                    continue
+                anchor, moving = (a, b) if a in placed else (b, a)
+                ra = [i.attachment_1 if anchor == a else i.attachment_2 for i in e.instances]
+                rm = [i.attachment_2 if anchor == a else i.attachment_1 for i in e.instances]
+                anchor_frame = {p: placed[anchor].compose(q) for p, q in sub[anchor].items()}
+                xb, nb = _points_from(g.attachment, ra, anchor_frame)
+                xa, na = _points_from(g.attachment, rm, sub[moving])
+                pose = align(xa, na, xb, nb, alpha)
+                if pose.free_axis is None and placed[anchor].free_axis is not None:
+                    pose = replace(pose, free_axis=placed[anchor].free_axis)
+                placed[moving] = pose
+                break
+        return {p: placed[k].compose(q) for k in kids for p, q in sub[k].items()}
+
+    return frame(g.root)
+
+
+def _same_poses(a: dict, b: dict) -> bool:
+    import numpy as np
+
+    return a.keys() == b.keys() and all(
+        np.allclose(a[k].R, b[k].R, atol=1e-12) and np.allclose(a[k].t, b[k].t, atol=1e-12) for k in a
+    )
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_iterative_alignment_agrees_with_the_recursive_one(seed):
+    from connector_envs.alignment import align_graph
+
+    g = load_graph(wide_graph((5, 20, 60)[seed % 3], (2, 3, 6)[seed % 3], seed))
+    assert _same_poses(align_graph(g), recursive_align(g))
+
+
+def test_the_shipped_graphs_align_as_before():
+    from connector_envs.alignment import align_graph
+    from connector_envs.registry import TASKS
+    from connector_envs.resources import graphs_dir
+
+    for task in TASKS:
+        g = load_graph(graphs_dir() / f"{task}.json")
+        assert _same_poses(align_graph(g), recursive_align(g)), task
+
+
+def test_a_composition_as_deep_as_allowed_aligns():
+    import sys
+
+    from connector_envs.alignment import align_graph
+
+    g = load_graph(deep_graph(rules.MAX_DEPTH))
+    limit = sys.getrecursionlimit()
+    with pytest.raises(RecursionError):  # positive control: recursion cannot go this deep
+        recursive_align(g)
+    assert sys.getrecursionlimit() == limit
+    poses = align_graph(g)
+    assert len(poses) == rules.MAX_DEPTH + 1

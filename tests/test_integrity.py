@@ -197,3 +197,24 @@ def test_a_forged_line_in_the_run_folder_is_rejected_and_reported(tmp_path):
     assert trial.success  # the runner's own record of that trial counts, not the forged failure
     assert "**Rejected lines**: 1 lines" in (tmp_path / "leaderboard.md").read_text()
     assert os.stat(tmp_path / ".records.key").st_mode & 0o077 == 0  # the key is the runner's alone
+
+
+def test_a_start_that_is_already_unphysical_is_a_simulator_fault_not_a_failure(monkeypatch):
+    import connector_envs.env as env_module
+    from connector_envs.benchmark.runner import _ENVS
+
+    key = TrialKey("plane", 1, "grid", 10_000)
+    assert run_trial(key).sim_fault == ""  # positive control: a shipped start is physical
+    real = env_module.detect_fault
+    # what MuJoCo's own reset or a part placed inside another looks like at reset (detect_fault's first call
+    # of an episode is the reset's: warnings_before 0 and no step yet)
+    monkeypatch.setattr(
+        env_module,
+        "detect_fault",
+        lambda m, d, i, before: "MuJoCo warning mjWARN_BADQACC" if d.time == 0 else real(m, d, i, before),
+    )
+    _ENVS.clear()
+    record = run_trial(key)
+    assert record.sim_fault == "MuJoCo warning mjWARN_BADQACC" and record.steps <= 1 and not record.success
+    assert record.strategy_fault == ""
+    _ENVS.clear()

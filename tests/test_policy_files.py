@@ -121,7 +121,7 @@ def test_a_model_that_inflates_past_its_bound_is_refused_before_it_is_read(run):
     TrainedPolicy(run / "model.zip")  # positive control: the model as shipped loads
     _rewrite(run / "model.zip", data=b" " * (policy_files.MAX_DATA_BYTES + 1))  # ~17 MB, ~20 kB zipped
     assert (run / "model.zip").stat().st_size < 4 << 20  # a small file that would inflate to 17 MB
-    with pytest.raises(ValueError, match="inflates to .* bytes, more than"):
+    with pytest.raises(ValueError, match=r"inflates to .* bytes, more than"):
         TrainedPolicy(run / "model.zip")
 
 

@@ -277,3 +277,51 @@ def test_build_assets_check_compares_the_files_on_disk(tmp_path, monkeypatch):
     piece = assets / "plane" / "collision" / "fin.json"
     piece.write_text(piece.read_text() + " ")
     assert build_assets.check(["plane"]) == {"plane": ["on disk: collision/fin.json"]}
+
+
+def _task_copy(tmp_path):
+    import shutil
+
+    from connector_envs.build_assets import write_manifest
+    from connector_envs.resources import assets_dir, graphs_dir
+
+    folder = tmp_path / "plane"
+    shutil.copytree(assets_dir() / "plane", folder)
+    shutil.copy(graphs_dir() / "plane.json", folder / "graph.json")
+    write_manifest(folder, folder / "graph.json")
+    return folder, write_manifest
+
+
+def test_a_task_folder_without_its_manifest_is_refused_unless_you_opt_out(tmp_path, monkeypatch):
+    from connector_envs.task import UNVERIFIED_ENV, TaskIntegrityError
+
+    folder, _ = _task_copy(tmp_path)
+    assert load_task(folder).name == "plane"  # positive control: with its manifest it loads
+    (folder / "manifest.json").unlink()
+    with pytest.raises(TaskIntegrityError, match=r"has no manifest\.json"):
+        load_task(folder)
+    assert load_task(folder, verify=False).name == "plane"
+    monkeypatch.setenv(UNVERIFIED_ENV, "1")
+    assert load_task(folder).name == "plane"
+
+
+@pytest.mark.parametrize("bad", ["negative_mass", "huge_box", "nan_inertia"])
+def test_a_part_that_is_not_physical_is_refused_when_loaded(tmp_path, bad):
+    from connector_envs.task import TaskFolderError
+
+    folder, write_manifest = _task_copy(tmp_path)
+    meta = json.loads((folder / "task.json").read_text())
+    pid, part = next(iter(meta["parts"].items()))
+    if bad == "negative_mass":
+        part["inertial"]["mass"] = -1.0
+    elif bad == "nan_inertia":
+        part["inertial"]["inertia"][0] = float("nan")
+    else:
+        collision = folder / part["collision"]
+        pieces = json.loads(collision.read_text())
+        pieces["boxes"] = [[0, 0, 0, 1e300, 1e300, 1e300]]
+        collision.write_text(json.dumps(pieces))
+    (folder / "task.json").write_text(json.dumps(meta))
+    write_manifest(folder, folder / "graph.json")  # a consistent folder: only the physics is wrong
+    with pytest.raises(TaskFolderError, match=f"part {pid!r}"):
+        load_task(folder)
