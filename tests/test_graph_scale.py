@@ -225,3 +225,19 @@ def test_a_composition_as_deep_as_allowed_aligns():
     assert sys.getrecursionlimit() == limit
     poses = align_graph(g)
     assert len(poses) == rules.MAX_DEPTH + 1
+
+
+def test_a_huge_integer_and_an_endless_file_are_graph_errors(tmp_path, monkeypatch):
+    path = tmp_path / "g.json"
+    path.write_text('{"schema_version": ' + "9" * 5000 + "}")
+    with pytest.raises(GraphError, match="number too long"):
+        load_graph(path)
+    from connector_envs.graph import parse
+
+    monkeypatch.setattr(parse, "MAX_GRAPH_BYTES", 1 << 20)
+    with pytest.raises(
+        GraphError, match="larger than 1048576 bytes"
+    ):  # read 1 MiB + 1, not until memory runs out
+        load_graph("/dev/zero")
+    path.write_text(json.dumps(wide_graph(5, 2, 0)))
+    assert load_graph(path).parts  # positive control: a graph file still loads

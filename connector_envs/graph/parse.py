@@ -43,8 +43,14 @@ def load_graph(source: str | os.PathLike[str] | Mapping[str, Any]) -> AssemblyGr
             raise GraphError(
                 "$", f"{source} is {path.stat().st_size} bytes: at most {MAX_GRAPH_BYTES} are read"
             )
+        with path.open("rb") as f:  # at most the limit, whatever the file (a device such as /dev/zero too)
+            raw = f.read(MAX_GRAPH_BYTES + 1)
+        if len(raw) > MAX_GRAPH_BYTES:
+            raise GraphError(
+                "$", f"{source} is larger than {MAX_GRAPH_BYTES} bytes: at most that many are read"
+            )
         try:
-            text = path.read_bytes().decode("utf-8")
+            text = raw.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise GraphError("$", f"{source} is not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
         data = parse_json(text, str(source))
@@ -64,6 +70,8 @@ def parse_json(text: str, what: str = "the text") -> Any:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise GraphError("$", f"{what} is not valid JSON: {exc}") from exc
+    except ValueError as exc:  # an integer of more digits than Python converts (4 300)
+        raise GraphError("$", f"{what} holds a number too long to be one of a graph's ({exc})") from exc
     except RecursionError as exc:
         raise GraphError("$", f"{what} nests too deeply to be a graph") from exc
 
