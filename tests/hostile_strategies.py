@@ -302,3 +302,20 @@ class Flooding:
 
     def act(self, obs, info=None):
         return np.zeros(1 << 20)
+
+
+class Dying:
+    """Its process exits on its first action."""
+
+    name = "die"
+
+    def __init__(self, seed: int = 0):
+        pass
+
+    def reset(self, obs, info):
+        pass
+
+    def act(self, obs, info=None):
+        import os
+
+        os._exit(3)

@@ -117,12 +117,12 @@ def test_the_strategys_process_can_reach_nothing_of_the_runner(tmp_path):
 
 def test_a_failing_strategy_fails_its_trials_and_the_run_goes_on(tmp_path):
     crash, hang = "py:tests.hostile_strategies:Crashing", "py:tests.hostile_strategies:Hanging"
-    flood = "py:tests.hostile_strategies:Flooding"
+    flood, die = "py:tests.hostile_strategies:Flooding", "py:tests.hostile_strategies:Dying"
     t0 = time.monotonic()
     board = run_leaderboard(
         tmp_path,
         tasks=["plane"],
-        strategies=[crash, hang, flood, "grid"],
+        strategies=[crash, hang, flood, die, "grid"],
         trials=2,
         operations=[1],
         progress=False,
@@ -135,9 +135,10 @@ def test_a_failing_strategy_fails_its_trials_and_the_run_goes_on(tmp_path):
     assert all("ZeroDivisionError: boom" in r.strategy_fault and not r.success for r in by[crash])
     assert all("wall-clock cap" in r.strategy_fault for r in by[hang])
     assert all("answered too much" in r.strategy_fault for r in by[flood])
+    assert all("died" in r.strategy_fault for r in by[die])
     assert all(r.success and not r.strategy_fault for r in by["grid"])  # positive control: the run went on
-    assert board["strategy_faults"] == {crash: {"plane": 2}, flood: {"plane": 2}, hang: {"plane": 2}}
-    assert "**Strategy faults**: 6 trials" in (tmp_path / "leaderboard.md").read_text()
+    assert board["strategy_faults"] == {s: {"plane": 2} for s in (crash, die, flood, hang)}
+    assert "**Strategy faults**: 8 trials" in (tmp_path / "leaderboard.md").read_text()
     with pytest.raises(StrategyError, match="ModuleNotFoundError"):  # cannot even be built: the run stops
         run_leaderboard(tmp_path / "x", tasks=["plane"], strategies=["py:no_such_module:X"], trials=1,
                         operations=[1], progress=False)  # fmt: skip
@@ -218,3 +219,68 @@ def test_a_start_that_is_already_unphysical_is_a_simulator_fault_not_a_failure(m
     assert record.sim_fault == "MuJoCo warning mjWARN_BADQACC" and record.steps <= 1 and not record.success
     assert record.strategy_fault == ""
     _ENVS.clear()
+
+
+def test_a_runner_killed_alone_leaves_no_worker_or_strategy_and_no_lock(tmp_path):
+    import fcntl
+    import signal
+    import subprocess
+    import sys
+
+    from connector_envs.benchmark.store import exclusive
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "connector_envs", "leaderboard", "--tasks", "lego_figure", "--strategies", "hybrid",
+           "--trials", "20", "--workers", "2", "--out", str(out)]  # fmt: skip
+    runner = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (
+        (out / "trials.jsonl").is_file() and (out / "trials.jsonl").stat().st_size
+    ):
+        assert runner.poll() is None, "the leaderboard stopped by itself"
+        time.sleep(0.2)
+    descendants = _descendants(runner.pid)
+    assert len(descendants) >= 2  # the pool's workers (and their fork servers and strategies) are running
+    runner.send_signal(signal.SIGKILL)  # the main process alone
+    runner.wait()
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and any(_alive(p) for p in descendants):
+        time.sleep(0.2)
+    assert not [p for p in descendants if _alive(p)]  # none lives on
+    with exclusive(out):  # and the lock died with the runner: a resume is not refused
+        pass
+    # positive control: a process that inherits a lock's descriptor and keeps it holds the lock
+    with (tmp_path / ".lock").open("w") as f:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        child = os.fork()
+        if child == 0:  # pragma: no cover - the child only sleeps
+            time.sleep(5)
+            os._exit(0)
+    try:
+        with pytest.raises(RuntimeError, match="another leaderboard run"), exclusive(tmp_path):
+            pass
+    finally:
+        os.kill(child, signal.SIGKILL)
+        os.waitpid(child, 0)
+
+
+def _descendants(pid: int) -> list[int]:
+    found, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        for task in Path(f"/proc/{p}/task").glob("*"):
+            try:
+                kids = [int(k) for k in (task / "children").read_text().split()]
+            except OSError:
+                continue
+            found += kids
+            todo += kids
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
