@@ -190,9 +190,14 @@ def recursive_align(g: AssemblyGraph, alpha: float = 1.0) -> dict:
 def _same_poses(a: dict, b: dict) -> bool:
     import numpy as np
 
-    return a.keys() == b.keys() and all(
-        np.allclose(a[k].R, b[k].R, atol=1e-12) and np.allclose(a[k].t, b[k].t, atol=1e-12) for k in a
-    )
+    def same(x, y) -> bool:
+        axes = (x.free_axis is None and y.free_axis is None) or (
+            x.free_axis is not None and y.free_axis is not None and np.array_equal(x.free_axis, y.free_axis)
+        )
+        return np.array_equal(x.R, y.R) and np.array_equal(x.t, y.t) and axes
+
+    # bit for bit: the scene's design poses come from align_graph, so the simulation is unchanged
+    return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
 
 
 @pytest.mark.parametrize("seed", range(6))
