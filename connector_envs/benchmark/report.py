@@ -124,24 +124,16 @@ def markdown(board: dict[str, Any]) -> str:
         f"{board['wall_time'] / 60:.1f} min of trial time. The paper's rows come from a different simulator; "
         "[low, high] is the 95 % Wilson interval of independent trials.",
     ]
-    n_faults = sum(n for v in board.get("sim_faults", {}).values() for n in v.values())
+    n_faults, where = _faults(board.get("sim_faults", {}))
     if n_faults:
-        where = "; ".join(
-            f"{s}: " + ", ".join(f"{TITLES.get(t, t)} {n}" for t, n in v.items())
-            for s, v in board["sim_faults"].items()
-        )
         lines.append(
             f"**Simulator faults**: {n_faults} trials ended in a simulator fault and count neither as success nor "
             f"as failure ({where}); their records keep the reason (`sim_fault`)."
         )
     else:
         lines.append("No trial ended in a simulator fault.")
-    n_strategy = sum(n for v in board.get("strategy_faults", {}).values() for n in v.values())
+    n_strategy, where = _faults(board.get("strategy_faults", {}))
     if n_strategy:
-        where = "; ".join(
-            f"{s}: " + ", ".join(f"{TITLES.get(t, t)} {n}" for t, n in v.items())
-            for s, v in board["strategy_faults"].items()
-        )
         lines.append(
             f"**Strategy faults**: {n_strategy} trials failed because the strategy faulted (an exception, a bad "
             f"action, a dead or hung process; {where}); they count as its failures, their records keep the "
@@ -157,6 +149,14 @@ def markdown(board: dict[str, Any]) -> str:
     if settings.get("missing"):
         lines.append(f"**Incomplete**: {settings['missing']} trials of these settings have not run yet.")
     return "\n".join(lines) + "\n"
+
+
+def _faults(counts: dict[str, dict[str, int]]) -> tuple[int, str]:
+    """How many trials of ``counts`` (strategy -> task -> trials) and where, as the table's note says it."""
+    where = "; ".join(
+        f"{s}: " + ", ".join(f"{TITLES.get(t, t)} {n}" for t, n in v.items()) for s, v in counts.items()
+    )
+    return sum(n for v in counts.values() for n in v.values()), where
 
 
 def ranking(rates: dict[str, float]) -> str:
