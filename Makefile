@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,assets,dev,ray,dm,data]"
 	@touch $(STAMP)
 
-# The main job: a quick leaderboard (5 trials per operation, all tasks and strategies, ~4 min on 2 cores),
+# The main job: a quick leaderboard (5 trials per operation, all tasks and strategies, ~7 min on 2 cores),
 # held against the committed full protocol (how far each rate is from it, and the order per task).
 run: $(STAMP)
 	$(BIN)/connector-envs leaderboard --trials 5 --workers 2 --out out/leaderboard --reference baselines/leaderboard-full

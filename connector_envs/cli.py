@@ -191,9 +191,10 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
-#: Seconds of one trial per worker, on average over the protocol's operations (the full protocol on 2
-#: cores: 21 200 trials in 73 min); for the plan's estimate only.
-SECONDS_PER_TRIAL = 0.41
+#: Seconds of one trial per worker, on average over the protocol's operations (make run in a fresh clone, 2
+#: workers, a confined process per trial: 1 060 trials in 416 s; before that isolation 0.41); for the plan's
+#: estimate only.
+SECONDS_PER_TRIAL = 0.78
 
 
 def _planned_trials(tasks: Sequence[str], strategies: Sequence[str], trials: int) -> int:

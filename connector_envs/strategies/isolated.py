@@ -5,11 +5,12 @@ policy (``policy:PATH/model.zip``) or any class a user brings (``py:package.modu
 ``seed=``).
 
 :class:`IsolatedStrategy` runs it in a process of its own, one per trial, forked from a clean server
-process (``forkserver``: a fresh interpreter that imported only numpy and this module; no copy of the
-runner's memory, so no env, no cached env, no secret and no caller's frame is reachable from it, and
-nothing carries over from one trial to the next). Before the submitter's code is imported the process is
-confined (:mod:`~connector_envs.strategies.sandbox`: another uid when the runner is root, Landlock, limits).
-A process for the next trial is started ahead (:func:`_take_process`), so a trial does not wait for one.
+process (``forkserver``: a fresh interpreter that imported only the runner's main module, numpy and this
+module; no copy of the runner's memory, so no env, no cached env, no secret and no caller's frame is
+reachable from it, and nothing carries over from one trial to the next). Before the submitter's code is
+imported the process is confined (:mod:`~connector_envs.strategies.sandbox`: no capabilities or another uid,
+Landlock, limits). Where a core is free, the next trial's process is started during a trial
+(:func:`start_ahead`).
 
 The pipe protocol is small: the parent sends ``("new", seed)``, ``("reset", obs, public_info)`` and
 ``("act", obs, public_info)``; the child answers with raw bytes only, a tag byte and its payload (``b"O"``
