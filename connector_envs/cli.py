@@ -106,8 +106,9 @@ def _add_reuse_argument(parser: argparse.ArgumentParser) -> None:
         nargs="+",
         default=[],
         metavar="TRIALS_JSONL",
-        help="copy matching trials from these records instead of running them again "
-        "(e.g. baselines/leaderboard-full/trials.jsonl for the scripted rows)",
+        help="copy matching trials from these records instead of running them again: only records signed by "
+        "their folder's runner and of this run's seed mode and seal (the committed tables are public-seed runs: "
+        "with --public-seeds, e.g. baselines/leaderboard-full/trials.jsonl for the scripted rows)",
     )
     parser.add_argument(
         "--in-process",
