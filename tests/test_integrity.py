@@ -284,3 +284,20 @@ def _alive(pid: int) -> bool:
     except OSError:
         return False
     return state != "Z"
+
+
+def test_no_shipped_start_is_a_fault_at_reset():
+    """The reset-time fault check changes no honest trial: every operation's start, for the leaderboard's
+    first 20 public seeds, is physical (all 100 x 53 checked when it was added: 0 faults)."""
+    from connector_envs.env import AssemblyEnv
+    from connector_envs.registry import TASKS
+    from connector_envs.task import load_task
+
+    faults = []
+    for task in TASKS:
+        for op in range(len(load_task(task).graph.operations())):
+            env = AssemblyEnv(task, operation=op)
+            for seed in range(10_000, 10_020):
+                _, info = env.reset(seed=env_seed(task, op, seed))
+                faults += [(task, op, seed, info["sim_fault"])] if info["sim_fault"] else []
+    assert faults == []
