@@ -15,6 +15,7 @@ A success that flips is listed as such: a physics or speed change must explain e
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from collections import defaultdict
@@ -23,8 +24,10 @@ from pathlib import Path
 
 from docsection import write_section
 
+from connector_envs.benchmark.leaderboard import SETTINGS_FILE
 from connector_envs.benchmark.records import TrialKey, load_records
 from connector_envs.benchmark.runner import run_trial
+from connector_envs.benchmark.seal import secrets_of
 
 FIELDS = ("success", "fastened", "steps", "translation_error", "rotation_error")
 
@@ -45,9 +48,26 @@ def main() -> int:
     sample = [r for cell in cells.values() for r in cell]
     if args.all:
         sample = sorted(load_records(args.records), key=lambda r: (r.task, r.operation, r.strategy, r.seed))
+    # a sealed record reruns with its run's revealed secret (settings.json); one whose secret is not revealed
+    # (its run is not complete) cannot be reproduced yet and is left out
+    settings = args.records.parent / SETTINGS_FILE
+    secrets = secrets_of(json.loads(settings.read_text())) if settings.is_file() else {}
+    unrevealed = [r for r in sample if r.seal and r.seal not in secrets]
+    if unrevealed:
+        print(f"{len(unrevealed)} sealed records left out: their run's secret is not revealed yet")
+    sample = [r for r in sample if not r.seal or r.seal in secrets]
     keys = [TrialKey(r.task, r.operation, r.strategy, r.seed) for r in sample]
     with ProcessPoolExecutor(args.workers) as pool:
-        rerun = list(pool.map(run_trial, keys, [r.perturbation for r in sample], chunksize=4))
+        rerun = list(
+            pool.map(
+                run_trial,
+                keys,
+                [r.perturbation for r in sample],
+                [True] * len(sample),
+                [secrets.get(r.seal) for r in sample],
+                chunksize=4,
+            )
+        )
     differ = flipped = 0
     flips = []
     for r, new in zip(sample, rerun, strict=True):

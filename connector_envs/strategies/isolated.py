@@ -27,6 +27,7 @@ import multiprocessing
 import os
 import shutil
 import signal
+import sys
 import tempfile
 import threading
 import time
@@ -192,6 +193,12 @@ class StrategyProcess:
             os.chown(self.scratch, sandbox.NOBODY, sandbox.NOBODY)
         ctx = _context()
         self.conn, child = ctx.Pipe()
+        main = sys.modules.get("__main__")
+        hidden = getattr(main, "__file__", None)
+        if hidden is not None and not os.path.isfile(hidden):  # `python -` (<stdin>): nothing to re-import
+            del main.__file__
+        else:
+            hidden = None
         self.process = ctx.Process(
             target=_serve,
             args=(
@@ -204,7 +211,11 @@ class StrategyProcess:
             ),
             daemon=True,
         )
-        self.process.start()
+        try:
+            self.process.start()
+        finally:
+            if hidden is not None:
+                main.__file__ = hidden
         child.close()
         self.boundary: dict[str, Any] | None = None
 
