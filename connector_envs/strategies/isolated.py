@@ -158,7 +158,8 @@ def _fresh_forkserver() -> None:  # pragma: no cover - runs in forked children
         setattr(forkserver, fn, getattr(server, fn))
 
 
-os.register_at_fork(after_in_child=_fresh_forkserver)
+if hasattr(os, "register_at_fork"):  # POSIX
+    os.register_at_fork(after_in_child=_fresh_forkserver)
 
 
 def readable_for(name: str) -> list[str]:
