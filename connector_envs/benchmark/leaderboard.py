@@ -120,7 +120,8 @@ def run_leaderboard(
     secret: bytes | None = None
     problems: list[str] = []
     with exclusive(out) as lock_fd:
-        folder_key(path, create=True)
+        key = folder_key(path, create=True)
+        assert key is not None  # create=True makes one
         existing = repair(path, problems)
         done = {r.key for r in existing if current(r)}
         todo = [k for k in keys if k not in done]
@@ -136,8 +137,6 @@ def run_leaderboard(
         if todo and isolate:
             for name in dict.fromkeys(k.strategy for k in todo):
                 probe_strategy(name)  # a strategy that cannot even be constructed stops the run here
-        key = folder_key(path)
-        assert key is not None
         bar = tqdm(total=len(todo), desc="trials", disable=not progress, smoothing=0.05)
         previous = protect_runner() if todo else None
         try:

@@ -292,12 +292,13 @@ def source_fingerprint(module: str) -> str:
             files = [single]
         else:
             continue
-        root = base
-        if len(files) > _MAX_SOURCE_FILES or sum(p.stat().st_size for p in files) > _MAX_SOURCE_BYTES:
+        stats = [p.stat() for p in files]
+        if len(files) > _MAX_SOURCE_FILES or sum(st.st_size for st in stats) > _MAX_SOURCE_BYTES:
             raise ValueError(f"{package}: too much source to fingerprint ({len(files)} files)")
         digest = hashlib.sha256()
-        for p in files:
-            digest.update(str(p.relative_to(root)).encode() + b"\0")
-            digest.update(p.read_bytes() + b"\0")
+        for p, st in zip(files, stats, strict=True):  # each file hashed once per version (every trial asks)
+            digest.update(
+                f"{p.relative_to(base)}\0{_file_sha(str(p.resolve()), st.st_mtime_ns, st.st_size)}\0".encode()
+            )
         return digest.hexdigest()[:16]
     return "missing"

@@ -92,7 +92,7 @@ def run_trial(
             raise  # the runner's, not the strategy's: a bug to see
         fault = f"{type(exc).__name__}: {exc}"[:2000]
     finally:
-        if isolate and isinstance(strategy, IsolatedStrategy):
+        if isinstance(strategy, IsolatedStrategy):
             strategy.close()
     base = env.unwrapped
     if fault:
