@@ -163,11 +163,16 @@ def align_graph(
 ) -> dict[str, Pose]:
     """The assembled pose of every part, in the frame of the root's first leaf, from eq. 1 alone.
 
-    Sub-assemblies are aligned bottom-up (iteratively: any allowed depth; linear in the graph's size): a
-    node's frame is its first child's frame, and its other children are placed along a spanning tree of its
-    connection edges (always the first edge, in the graph's order, from a placed child to an unplaced one),
-    each edge solved with all its instances at once. A pose placed through an under-determined edge keeps
-    ``free_axis`` set (in the root frame), so callers can see where the canonical choice was used.
+    Sub-assemblies are aligned bottom-up: a node's frame is its first child's frame (so, in the end, its
+    first leaf's), and its other children are placed along a spanning tree of its connection edges (always
+    the first edge, in the graph's order, from a placed child to an unplaced one), each edge solved with all
+    its instances at once. A pose placed through an under-determined edge keeps ``free_axis`` set (in the
+    root frame), so callers can see where the canonical choice was used.
+
+    Iterative and near-linear (n log n) in the graph's size at any allowed depth: the parts form a weighted union-find
+    whose representative is a sub-assembly's first leaf (its frame); placing a child links its
+    representative to the node's with the placed pose, and a part's pose in its current frame is found by
+    composing up that chain, with path compression.
 
     Args:
         graph: A validated assembly graph.
@@ -180,41 +185,75 @@ def align_graph(
     def attach(ref: AttachmentRef) -> tuple[ArrayLike, ArrayLike]:
         return noise.get((ref.part, ref.point)) or graph.attachment(ref)
 
-    # iterative and linear in the graph's size (a composition of any allowed depth; edges indexed once by the
-    # node whose children they join, instead of every node scanning every connection)
+    # edges indexed once by the node whose children they join, instead of every node scanning every connection
     parent_of = {k: n for n, kids in graph.children.items() for k in kids}
     edges_of: dict[str, list[Any]] = defaultdict(list)
     for e in graph.connections:
         a, b = e.nodes
         if a in parent_of and parent_of.get(b) == parent_of[a]:
             edges_of[parent_of[a]].append(e)
-    order, stack = [], [graph.root]
-    while stack:
-        node = stack.pop()
-        order.append(node)
-        stack.extend(graph.children.get(node, ()))
-    frames: dict[str, dict[str, Pose]] = {}
-    for node in reversed(order):  # every child before its parent
+    leaves, post_order, stack = [], [], [(graph.root, False)]
+    while stack:  # leaves in the graph's order; every child before its parent
+        node, expanded = stack.pop()
         kids = graph.children.get(node, ())
-        frames[node] = (
-            _place_children(node, kids, frames, edges_of[node], attach, alpha)
-            if kids
-            else {node: Pose.identity()}
-        )
-    return frames[graph.root]
+        if not kids:
+            leaves.append(node)
+        elif expanded:
+            post_order.append(node)
+        else:
+            stack.append((node, True))
+            stack.extend((k, False) for k in reversed(kids))
+    frames = _PartFrames(leaves)
+    first_leaf = {p: p for p in leaves}  # a node's frame is named by its first leaf
+    for node in post_order:
+        kids = graph.children[node]
+        first_leaf[node] = first_leaf[kids[0]]
+        _place_children(node, kids, [first_leaf[k] for k in kids], frames, edges_of[node], attach, alpha)
+    return {p: frames.pose(p) for p in leaves}
+
+
+class _PartFrames:
+    """Each part's pose in the frame of the sub-assembly it has been placed into so far (a weighted
+    union-find over parts: ``link`` places a whole frame into another, ``pose`` composes up the chain).
+
+    A chain of two links composes exactly as nesting the frames would (``a ∘ b``); deeper chains are
+    compressed as they are found, so their products associate differently (last-bit differences only)."""
+
+    def __init__(self, parts: Sequence[str]):
+        self._up: dict[str, str] = {}
+        self._rel: dict[str, Pose] = {p: Pose.identity() for p in parts}
+
+    def pose(self, part: str) -> Pose:
+        """``part``'s pose in its current frame, compressing the chain to its representative."""
+        path = []
+        while part in self._up:
+            path.append(part)
+            part = self._up[part]
+        if len(path) < 2:
+            return self._rel[path[0]] if path else Pose.identity()
+        root, above = part, self._rel[path[-1]]
+        for p in reversed(path[:-1]):  # from the representative down: each pose relative to the root
+            above = above.compose(self._rel[p])
+            self._rel[p], self._up[p] = above, root
+        return above
+
+    def link(self, frame: str, into: str, pose: Pose) -> None:
+        """Place the frame represented by ``frame`` at ``pose`` in the frame represented by ``into``."""
+        self._up[frame], self._rel[frame] = into, pose
 
 
 def _place_children(
     node: str,
     kids: Sequence[str],
-    frames: dict[str, dict[str, Pose]],
+    reps: Sequence[str],
+    frames: _PartFrames,
     edges: list[Any],
     attach: Callable[[AttachmentRef], tuple[ArrayLike, ArrayLike]],
     alpha: float,
-) -> dict[str, Pose]:
-    """The poses of ``node``'s parts in its frame (its first child's): its other children placed one edge at a
-    time, always through the first edge (in the graph's order) that joins a placed child to an unplaced one."""
-    sub = {k: frames.pop(k) for k in kids}
+) -> None:
+    """Place ``node``'s other children in its frame (its first child's), one edge at a time, always through
+    the first edge (in the graph's order) that joins a placed child to an unplaced one, and link them."""
+    rep_of = dict(zip(kids, reps, strict=True))
     placed: dict[str, Pose] = {kids[0]: Pose.identity()}
     incident: dict[str, list[int]] = defaultdict(list)
     for i, e in enumerate(edges):
@@ -232,30 +271,28 @@ def _place_children(
         anchor, moving = (a, b) if a in placed else (b, a)
         refs_anchor = [i.attachment_1 if anchor == a else i.attachment_2 for i in e.instances]
         refs_moving = [i.attachment_2 if anchor == a else i.attachment_1 for i in e.instances]
-        xb, nb = _points_from(attach, refs_anchor, sub[anchor], placed[anchor])
-        xa, na = _points_from(attach, refs_moving, sub[moving])
+        xb, nb = _points_from(attach, refs_anchor, frames.pose)  # the anchor is linked: node's frame
+        xa, na = _points_from(attach, refs_moving, frames.pose)  # the moving child's own frame
         pose = align(xa, na, xb, nb, alpha)
         if pose.free_axis is None and placed[anchor].free_axis is not None:
             # placed relative to something whose rotation was a canonical choice: say so
             pose = replace(pose, free_axis=placed[anchor].free_axis)
         placed[moving] = pose
+        frames.link(rep_of[moving], reps[0], pose)
         for i in incident[moving]:
             heapq.heappush(frontier, i)
-    return {p: placed[k].compose(q) for k in kids for p, q in sub[k].items()}
 
 
 def _points_from(
     attach: Callable[[AttachmentRef], tuple[ArrayLike, ArrayLike]],
     refs: list[AttachmentRef],
-    frame: Mapping[str, Pose],
-    offset: Pose | None = None,
+    pose_of: Callable[[str], Pose],
 ) -> tuple[FloatArray, FloatArray]:
-    """Positions and normals of ``refs``, mapped through each part's pose in ``frame`` (composed after
-    ``offset`` when given: only the parts referenced are composed, not the whole frame)."""
+    """Positions and normals of ``refs``, mapped through each part's pose ``pose_of(part)``."""
     pos, nrm = [], []
     for ref in refs:
         x, n = attach(ref)
-        pose = frame[ref.part] if offset is None else offset.compose(frame[ref.part])
+        pose = pose_of(ref.part)
         pos.append(pose.apply(x))
         nrm.append(pose.rotate(n))
     return np.array(pos), np.array(nrm)
@@ -272,7 +309,7 @@ def connector_poses(graph: AssemblyGraph, part_poses: Mapping[str, Pose]) -> dic
         if op.stage not in ("connector_insertion", "fastening"):
             continue
         fixed_ref, conn_ref = op.pairs[0]
-        xb, nb = _points_from(graph.attachment, [fixed_ref], part_poses)
+        xb, nb = _points_from(graph.attachment, [fixed_ref], part_poses.__getitem__)
         xa, na = graph.attachment(conn_ref)
         out[conn_ref.part] = align(xa, na, xb, nb)
     return out

@@ -175,8 +175,8 @@ def recursive_align(g: AssemblyGraph, alpha: float = 1.0) -> dict:
                 ra = [i.attachment_1 if anchor == a else i.attachment_2 for i in e.instances]
                 rm = [i.attachment_2 if anchor == a else i.attachment_1 for i in e.instances]
                 anchor_frame = {p: placed[anchor].compose(q) for p, q in sub[anchor].items()}
-                xb, nb = _points_from(g.attachment, ra, anchor_frame)
-                xa, na = _points_from(g.attachment, rm, sub[moving])
+                xb, nb = _points_from(g.attachment, ra, anchor_frame.__getitem__)
+                xa, na = _points_from(g.attachment, rm, sub[moving].__getitem__)
                 pose = align(xa, na, xb, nb, alpha)
                 if pose.free_axis is None and placed[anchor].free_axis is not None:
                     pose = replace(pose, free_axis=placed[anchor].free_axis)
@@ -187,17 +187,27 @@ def recursive_align(g: AssemblyGraph, alpha: float = 1.0) -> dict:
     return frame(g.root)
 
 
-def _same_poses(a: dict, b: dict) -> bool:
+def _same_poses(a: dict, b: dict, atol: float = 0.0) -> bool:
     import numpy as np
 
     def same(x, y) -> bool:
         axes = (x.free_axis is None and y.free_axis is None) or (
-            x.free_axis is not None and y.free_axis is not None and np.array_equal(x.free_axis, y.free_axis)
+            x.free_axis is not None
+            and y.free_axis is not None
+            and np.allclose(x.free_axis, y.free_axis, rtol=0, atol=atol)
         )
-        return np.array_equal(x.R, y.R) and np.array_equal(x.t, y.t) and axes
+        return np.allclose(x.R, y.R, rtol=0, atol=atol) and np.allclose(x.t, y.t, rtol=0, atol=atol) and axes
 
-    # bit for bit: the scene's design poses come from align_graph, so the simulation is unchanged
-    return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+    return list(a) == list(b) and all(same(a[k], b[k]) for k in a)
+
+
+def _depth(g: AssemblyGraph) -> int:
+    depth, stack = 0, [(g.root, 1)]
+    while stack:
+        node, d = stack.pop()
+        depth = max(depth, d)
+        stack.extend((k, d + 1) for k in g.children.get(node, ()))
+    return depth
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -205,7 +215,10 @@ def test_the_iterative_alignment_agrees_with_the_recursive_one(seed):
     from connector_envs.alignment import align_graph
 
     g = load_graph(wide_graph((5, 20, 60)[seed % 3], (2, 3, 6)[seed % 3], seed))
-    assert _same_poses(align_graph(g), recursive_align(g))
+    # bit for bit where a part sits at most two sub-assemblies deep (as in every shipped task); deeper, the
+    # union-find's compressed chains associate their products differently: last-bit differences only
+    exact = _depth(g) <= 3
+    assert _same_poses(align_graph(g), recursive_align(g), atol=0.0 if exact else 1e-12)
 
 
 def test_the_shipped_graphs_align_as_before():
@@ -215,7 +228,40 @@ def test_the_shipped_graphs_align_as_before():
 
     for task in TASKS:
         g = load_graph(graphs_dir() / f"{task}.json")
+        assert _depth(g) <= 3, task
+        # bit for bit: the scene's design poses come from align_graph, so the simulation is unchanged
         assert _same_poses(align_graph(g), recursive_align(g)), task
+
+
+def test_alignment_work_grows_linearly_with_depth(monkeypatch):
+    """Counted, not timed: the pose compositions a deep chain costs. The recursive reference re-composes every
+    part below at every level (quadratic: the positive control); the union-find with path compression costs
+    O(n log n) amortised (each doubling a little over twice the work)."""
+    import math
+
+    from connector_envs.alignment import align_graph
+    from connector_envs.geometry import Pose
+
+    calls = [0]
+    compose = Pose.compose
+
+    def counted(self, other):
+        calls[0] += 1
+        return compose(self, other)
+
+    monkeypatch.setattr(Pose, "compose", counted)
+
+    def work(align, depth: int) -> int:
+        g = load_graph(deep_graph(depth))
+        calls[0] = 0
+        align(g)
+        return calls[0]
+
+    fast = [work(align_graph, d) for d in (100, 200, 400)]
+    slow = [work(recursive_align, d) for d in (100, 200, 400)]
+    assert slow[2] / slow[1] > 3.5 and slow[1] / slow[0] > 3.5  # positive control: quadratic
+    assert fast[2] / fast[1] < 2.6 and fast[1] / fast[0] < 2.6, fast
+    assert fast[2] < 400 * math.log2(400), fast
 
 
 def test_a_composition_as_deep_as_allowed_aligns():
