@@ -7,7 +7,9 @@ consecutive trials of one strategy and operation (the protocol's batches hold 8)
 of each task (spread over the task), Grid and Spiral. Printed per task, both measured in the same run:
 
 - per trial: the isolated trials' summed wall time (each record's ``wall_time``: taking the process started
-  ahead, the episode with every step's crossing, starting the next one, closing) over the anchor's. A full
+  ahead, the episode with every step's crossing, starting the next one, closing) over the anchor's, each
+  trial's fastest over ``--repeat`` runs (the machines here are shared: noise only adds time, and a burst
+  of it in one run moved a task's ratio by 0.3). A full
   protocol's wall time is this sum over its 21 200 trials divided by the workers, so this is the ratio that
   holds for it;
 - per run: each whole run's wall time, which also holds what a run pays once (the fork server, the probe of
@@ -16,13 +18,14 @@ of each task (spread over the task), Grid and Spiral. Printed per task, both mea
 The full protocol's overhead weights each task's per-trial ratio by the task's share of the committed full
 protocol's wall time (``baselines/leaderboard-full``).
 
-Run: ``python benchmarks/isolation_overhead.py [--trials 8] [--operations 2] [--workers 2] [--repeat 2]``.
+Run: ``python benchmarks/isolation_overhead.py [--trials 8] [--operations 2] [--workers 2] [--repeat 3]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import tempfile
 import time
 from collections import defaultdict
@@ -58,7 +61,8 @@ def main(trials: int, operations: int, tasks: list[str], workers: int, repeat: i
         ops = spread(len(load_task(task).graph.operations()), operations)
         kw = {"tasks": [task], "strategies": ["grid", "spiral"], "trials": trials, "operations": ops}
         run_s: dict[bool, float] = defaultdict(float)
-        trial_s: dict[bool, float] = defaultdict(float)
+        # each trial's fastest time over the repeats: a shared machine's noise only ever adds time
+        fastest: dict[bool, dict[tuple, float]] = {False: {}, True: {}}
         for _ in range(repeat):  # alternated, so that a drift of the machine's speed meets both alike
             for isolate in (False, True):
                 with tempfile.TemporaryDirectory() as tmp:
@@ -67,10 +71,14 @@ def main(trials: int, operations: int, tasks: list[str], workers: int, repeat: i
                         Path(tmp), workers=workers, isolate=isolate, seeds="public", progress=False, **kw
                     )
                     run_s[isolate] += time.perf_counter() - t0
-                    lines = (Path(tmp) / "trials.jsonl").read_text().splitlines()
-                    trial_s[isolate] += sum(json.loads(line)["wall_time"] for line in lines)
+                    for line in (Path(tmp) / "trials.jsonl").read_text().splitlines():
+                        r = json.loads(line)
+                        key = (r["operation"], r["strategy"], r["seed"])
+                        fastest[isolate][key] = min(fastest[isolate].get(key, math.inf), r["wall_time"])
+        assert fastest[False].keys() == fastest[True].keys()
+        trial_s = {isolate: sum(times.values()) for isolate, times in fastest.items()}
         ratio[task] = trial_s[True] / trial_s[False]
-        n = board["trials"] * repeat
+        n = board["trials"]
         print(
             f"{task:>12}: ops {ops}, {n} trials; per trial: in-process (anchor) {trial_s[False] / n * 1000:.0f} ms, "
             f"isolated {trial_s[True] / n * 1000:.0f} ms: {ratio[task]:.3f}x; per run (with its one-off costs): "
@@ -92,6 +100,6 @@ if __name__ == "__main__":
     parser.add_argument("--operations", type=int, default=2)
     parser.add_argument("--tasks", nargs="+", default=list(TASKS))
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--repeat", type=int, default=2, help="runs of each kind, alternated")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each kind, alternated")
     args = parser.parse_args()
     main(args.trials, args.operations, args.tasks, args.workers, args.repeat)

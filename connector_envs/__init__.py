@@ -1,11 +1,24 @@
-"""connector-envs: connector-aware robotic assembly in MuJoCo (mortise-tenon joints, dowels, screws)."""
+"""connector-envs: connector-aware robotic assembly in MuJoCo (mortise-tenon joints, dowels, screws).
+
+Importing the package registers the Gymnasium ids and nothing heavier: the names below that need MuJoCo or
+SciPy (the alignment, the graph, poses) are imported on first use. Every leaderboard trial's strategy
+process is forked from a server that imported this package (39 MB instead of 87 MB with MuJoCo and SciPy
+loaded), and forking and ending it costs the run less.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from gymnasium.envs.registration import register as _register
 
-from .alignment import align, align_graph
-from .geometry import Pose
-from .graph import AssemblyGraph, GraphError, Operation, load_graph
 from .registry import ENV_IDS, TASK_INFO, TASKS
+
+if TYPE_CHECKING:
+    from .alignment import align, align_graph
+    from .geometry import Pose
+    from .graph import AssemblyGraph, GraphError, Operation, load_graph
 
 __all__ = [
     "ENV_IDS",
@@ -19,6 +32,30 @@ __all__ = [
     "load_graph",
 ]
 __version__ = "0.1.0"
+
+#: The names imported on first use, and the module each lives in.
+_LAZY = {
+    "align": "alignment",
+    "align_graph": "alignment",
+    "Pose": "geometry",
+    "AssemblyGraph": "graph",
+    "GraphError": "graph",
+    "Operation": "graph",
+    "load_graph": "graph",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value  # looked up once
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})
+
 
 # Gymnasium ids. The entry point adds the TimeLimit of the episode made (one operation's budget with
 # ``operation=k``, the sum of the operations' for the full task), so none is registered here.

@@ -167,3 +167,40 @@ def test_the_cpu_limit_stays_behind_the_trials_wall_clock_cap():
 
     assert cpu_limit(60) == 900  # the floor
     assert cpu_limit(2000) == 4000  # a long --trial-timeout is the cap that holds, not the CPU limit
+
+
+_LOADED = """
+import sys
+import {module}
+heavy = sorted(m for m in ("mujoco", "scipy", "torch", "connector_envs.env") if m in sys.modules)
+print(",".join(heavy))
+"""
+
+
+@pytest.mark.parametrize(
+    ("module", "heavy"),
+    [
+        ("connector_envs.strategies.isolated", ""),  # what the fork server of every trial's process preloads
+        ("connector_envs.env", "connector_envs.env,mujoco,scipy"),  # positive control: the env loads both
+    ],
+)
+def test_the_trial_processes_server_does_not_load_the_simulator(module, heavy):
+    """Each trial's process is forked from a server that imported the isolation module: with MuJoCo and
+    SciPy loaded it held 87 MB instead of 39 MB, and forking and ending each trial's process cost ~4 ms more."""
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-c", _LOADED.format(module=module)], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == heavy
+
+
+def test_the_package_names_load_on_first_use():
+    import connector_envs
+
+    assert "Pose" in dir(connector_envs) and connector_envs.Pose.identity().t.tolist() == [0.0, 0.0, 0.0]
+    assert connector_envs.align_graph is connector_envs.alignment.align_graph
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        connector_envs.nothing  # noqa: B018

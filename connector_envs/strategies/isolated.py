@@ -181,7 +181,10 @@ def _inherit_forkserver() -> None:  # pragma: no cover - runs in forked children
     of CPU a worker: the server imports numpy and this module, and with it the env), otherwise starts its own
     when it needs one. The inherited server is not this process's child, so its liveness is not checked
     with ``waitpid`` (which fails here): if it died, starting a process raises and the trial says so."""
-    from multiprocessing import forkserver, resource_tracker
+    forkserver = sys.modules.get("multiprocessing.forkserver")
+    if forkserver is None:  # no server in the parent to inherit (and no import in every fork: ~3 ms)
+        return
+    from multiprocessing import resource_tracker
 
     inherited = forkserver._forkserver  # type: ignore[attr-defined]
     server = forkserver.ForkServer()
@@ -203,16 +206,17 @@ if hasattr(os, "register_at_fork"):  # POSIX
     os.register_at_fork(after_in_child=_inherit_forkserver)
 
 
-def readable_for(name: str) -> list[str]:
+@functools.cache
+def readable_for(name: str) -> tuple[str, ...]:
     """What the process of strategy ``name`` may read (:func:`sandbox.read_roots`, and a policy's folder and
-    the one above it, where its run's config lives)."""
+    the one above it, where its run's config lives). Found once per name and process (~0.6 ms a trial)."""
     extra: list[Path] = []
     if name.startswith("policy:"):
         from .shipped import resolve_policy
 
         model = resolve_policy(name.removeprefix("policy:")).resolve()
         extra = [model.parent, model.parent.parent]
-    return [str(p) for p in sandbox.read_roots(extra)]
+    return tuple(str(p) for p in sandbox.read_roots(extra))
 
 
 @functools.cache
@@ -231,7 +235,7 @@ class StrategyProcess:
         self.limits = limits or sandbox.Limits()
         self.scratch = Path(tempfile.mkdtemp(prefix="connector-envs-trial-"))
         readable = readable_for(name)
-        drop_uid = _can_drop_uid(tuple(readable))
+        drop_uid = _can_drop_uid(readable)
         if drop_uid:
             os.chown(self.scratch, sandbox.NOBODY, sandbox.NOBODY)
         ctx = _context()
