@@ -159,17 +159,20 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
         seed=args.seed,
         seeds=args.seeds,
         protocol=args.protocol,
+        track=args.track,
     )
     if args.set:  # changes of the protocol's settings: a protocol of their own (named and hashed)
         chosen["protocol"] = get_protocol(chosen["protocol"]).with_settings(**parse_settings(args.set))
+    assembly = chosen["track"] == "assembly"
     if not args.report_only:
-        n = _planned_trials(chosen["tasks"], chosen["strategies"], chosen["trials"])
-        minutes = n * SECONDS_PER_TRIAL / max(args.workers, 1) / 60
+        n = _planned_trials(chosen["tasks"], chosen["strategies"], chosen["trials"], assembly)
+        seconds = sum(ASSEMBLY_SECONDS.get(t, 30.0) for t in chosen["tasks"]) / len(chosen["tasks"])
+        minutes = n * (seconds if assembly else SECONDS_PER_TRIAL) / max(args.workers, 1) / 60
         print(
-            f"plan: protocol {get_protocol(chosen['protocol']).name}; tasks {', '.join(chosen['tasks'])}; "
-            f"strategies {', '.join(chosen['strategies'])}; "
-            f"{chosen['trials']} per operation = {n} trials, about {minutes:.0f} min on {args.workers} "
-            f"workers (trials already in {out} are not run again)"
+            f"plan: protocol {get_protocol(chosen['protocol']).name}; track {chosen['track']}; tasks "
+            f"{', '.join(chosen['tasks'])}; strategies {', '.join(chosen['strategies'])}; "
+            f"{chosen['trials']} per {'task' if assembly else 'operation'} = {n} trials, about {minutes:.0f} min "
+            f"on {args.workers} workers (trials already in {out} are not run again)"
         )
         if args.trials is None and not (out / "settings.json").is_file():
             print(
@@ -189,6 +192,12 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
         trial_timeout=args.trial_timeout,
     )
     print()
+    if assembly:
+        from .benchmark.assembly import assembly_markdown
+
+        print(assembly_markdown(board))
+        print(f"wrote {args.out}/assembly.{{json,md,png}} and {args.out}/trials.jsonl")
+        return 0
     print(markdown(board))
     print(f"wrote {args.out}/leaderboard.{{json,csv,md,png}} and {args.out}/trials.jsonl")
     if args.reference:
@@ -202,9 +211,16 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
 SECONDS_PER_TRIAL = 0.78
 
 
-def _planned_trials(tasks: Sequence[str], strategies: Sequence[str], trials: int) -> int:
+#: Seconds of one assembly-track trial per worker, per task (the scripted strategies at the paper level, 2
+#: workers: the whole scene is simulated, ~4-7 ms a step); for the plan's estimate only.
+ASSEMBLY_SECONDS = {"chair": 25.0, "shoe_shelf": 20.0, "plane": 4.0, "lego_figure": 2.0}
+
+
+def _planned_trials(tasks: Sequence[str], strategies: Sequence[str], trials: int, assembly: bool = False) -> int:
     from .task import load_task
 
+    if assembly:
+        return len(tasks) * len(strategies) * trials
     return sum(len(load_task(t).graph.operations()) for t in tasks) * len(strategies) * trials
 
 
@@ -573,6 +589,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_render_tasks_cmd)
 
     from .benchmark import FIRST_LEADERBOARD_SEED, default_workers
+    from .benchmark.runner import TRACKS
     from .task import TASKS
 
     lb = sub.add_parser(
@@ -605,6 +622,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--backend", choices=("process", "thread", "ray"), default="process", help="how the workers run"
     )
     lb.add_argument("--seed", type=int, help=f"first seed (default: {FIRST_LEADERBOARD_SEED})")
+    lb.add_argument(
+        "--track",
+        choices=TRACKS,
+        help="operations: each operation an episode of its own (the paper's protocol; the default); assembly: "
+        "each task's whole assembly as one episode, every operation with its own hidden offset, --trials per "
+        "task (a resumed --out remembers it)",
+    )
     lb.add_argument("--out", default="out/leaderboard", help="output folder (a rerun resumes it)")
     lb.add_argument(
         "--report-only", action="store_true", help="run nothing: aggregate the trials already in --out"

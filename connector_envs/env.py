@@ -136,7 +136,11 @@ class AssemblyEnv(gym.Env):
 
     ## Episode End
     Full-task mode (``operation=None``) walks through every operation; it terminates after the last one
-    and truncates when an operation runs out of its step budget (400 steps, screws 600). With
+    and truncates when an operation runs out of its step budget (400 steps, screws 600). Each operation has
+    a hidden offset of its own, and the parts fastened before keep the poses they really reached (errors
+    accumulate). On the step that ends an operation, the errors and ``is_success`` are the ended
+    operation's, the operation's brief (``operation``, its type, stage, budget, ...) the next one's, to which
+    the observation belongs. With
     ``operation=k`` the episode is that one operation (earlier ones already fastened) and terminates when
     its connections are fastened. An operation succeeds when all its connections are fastened and the held
     component is within 0.05 rad and 0.2 mm of its ground-truth pose (``info["is_success"]``). A simulation
@@ -485,7 +489,10 @@ class AssemblyEnv(gym.Env):
             if self.operation is not None or self._k == len(self._ops) - 1:
                 terminated = True
             else:
+                # the next operation begins: the errors and is_success are the ended one's, the operation's
+                # brief (index, type, budget, ...) the next one's, which the observation belongs to
                 self._begin(self._k + 1, fresh=False)
+                info.update(self._operation_info())
         elif self._op_steps >= plan.budget:
             self._op_success[self._k] = False
             truncated = True
@@ -536,9 +543,7 @@ class AssemblyEnv(gym.Env):
         plan, states = self._plan(self._k), self._mechanics.states
         rot_err, trans_err = errors or self._held_error(plan)
         return {
-            "operation": self._k,
-            "operation_type": plan.op.type,
-            "operation_stage": plan.op.stage,
+            **self._operation_info(),
             "rotation_error": rot_err,
             "translation_error": trans_err,
             "connections": {i: s.name.lower() for i, s in states[self._k].items()},
@@ -548,16 +553,25 @@ class AssemblyEnv(gym.Env):
             "held_rotation_error": self._rotation_error_vector(plan),
             "operation_success": dict(self._op_success),
             "screw_progress": self._mechanics.progress,
-            "screw_pitch": plan.pitch,
-            "step_budget": plan.budget,
-            "attachment_diameter": plan.diameter,
-            "insertion_depth": plan.depth,
             "perturbation": self.perturbation,
             "hidden_offset": self._offset.copy(),
             "sim_unstable": self._unstable,
             "sim_fault": self._fault,
             "reward_terms": terms,
             "is_success": False,
+        }
+
+    def _operation_info(self) -> dict[str, Any]:
+        """What the info says of the operation the observation belongs to (public: the strategy's brief)."""
+        plan = self._plan(self._k)
+        return {
+            "operation": self._k,
+            "operation_type": plan.op.type,
+            "operation_stage": plan.op.stage,
+            "screw_pitch": plan.pitch,
+            "step_budget": plan.budget,
+            "attachment_diameter": plan.diameter,
+            "insertion_depth": plan.depth,
         }
 
     @property
@@ -581,6 +595,15 @@ class AssemblyEnv(gym.Env):
             fastened and rot < cfg.success_rotation and trans < cfg.success_translation and not self._fault
         )
         return Outcome(plan.op.type, fastened, rot, trans, bool(success), self._fault)
+
+    def operations_completed(self) -> int:
+        """How many operations succeeded in the graph's order before the first that did not (or has not
+        ended yet): a whole-assembly episode's progress (the assembly track). In a single-operation episode
+        the earlier operations count, fastened as designed."""
+        done = 0
+        while self._op_success.get(done):
+            done += 1
+        return done
 
     def ground_truth(self) -> GroundTruth:
         """The current operation's ground truth (for runners and tests; strategies never see it)."""

@@ -23,6 +23,7 @@ from ..protocol import Protocol, get_protocol
 from ..registry import TASKS
 from ..strategies.isolated import TRIAL_TIMEOUT, probe_strategy
 from ..strategies.sandbox import protect_runner, restore_runner
+from .assembly import aggregate_assembly, write_assembly_outputs
 from .records import TrialRecord, is_current, load_records, model_fingerprint
 from .report import aggregate, write_outputs
 from .runner import BACKENDS, batches_of, check_strategy_names, run_batches, trial_keys
@@ -53,6 +54,7 @@ def run_leaderboard(
     seeds: str | None = None,
     trial_timeout: float = TRIAL_TIMEOUT,
     protocol: str | Protocol | Mapping[str, Any] | None = None,
+    track: str = "operations",
 ) -> dict[str, Any]:
     """Run (or resume) the protocol and write the aggregates; returns the leaderboard dictionary.
 
@@ -83,6 +85,9 @@ def run_leaderboard(
         protocol: The protocol (:mod:`connector_envs.protocol`; a name, a :class:`Protocol` or the record of
             one a ``settings.json`` holds; None: the paper's). Only records of its hash count; its name,
             hash and settings are in ``settings["protocol"]`` and each record.
+        track: ``"operations"`` (each operation an episode of its own: the paper's protocol; ``trials`` per
+            operation) or ``"assembly"`` (each task's whole assembly as one episode, :mod:`.assembly`;
+            ``trials`` per task; tables in ``assembly.{json,md,png}``).
 
     Raises:
         FileNotFoundError: a ``reuse`` file does not exist (before anything is written), or
@@ -115,7 +120,7 @@ def run_leaderboard(
         raise FileNotFoundError(f"no trial records at {out / 'trials.jsonl'}: nothing to report")
     out.mkdir(parents=True, exist_ok=True)
     path = out / "trials.jsonl"
-    keys = trial_keys(tasks, strategies, trials, seed, operations)
+    keys = trial_keys(tasks, strategies, trials, seed, operations, track)
     wanted = set(keys)
     models = {s: model_fingerprint(s) for s in strategies}  # a retrained policy's old records do not count
     saved = _saved_settings(out)
@@ -179,8 +184,9 @@ def run_leaderboard(
         warnings.warn(f"{path}: {len(problems)} lines rejected (not counted): {problems[0]}", stacklevel=2)
     if report_only and not records:
         raise FileNotFoundError(f"{path} holds no record of these settings: nothing to report")
-    board = aggregate(records)
+    board = aggregate_assembly(records, proto.control_frequency) if track == "assembly" else aggregate(records)
     board["settings"] = {
+        "track": track,
         "tasks": list(tasks),
         "strategies": list(strategies),
         "trials": trials,
@@ -193,7 +199,7 @@ def run_leaderboard(
         "rejected": len(problems),
         "seals": sorted({r.seal for r in records if r.seal}),
     }
-    write_outputs(board, out)
+    (write_assembly_outputs if track == "assembly" else write_outputs)(board, out)
     if not report_only:
         saved.update({k: board["settings"][k] for k in REMEMBERED})
         _write_settings(out, saved)
@@ -230,7 +236,7 @@ def _write_settings(out: Path, settings: dict[str, Any]) -> None:
 
 #: What a leaderboard folder remembers of the run that made it (``settings.json``).
 SETTINGS_FILE = "settings.json"
-REMEMBERED = ("tasks", "strategies", "trials", "perturbation", "seed", "seeds", "protocol")
+REMEMBERED = ("tasks", "strategies", "trials", "perturbation", "seed", "seeds", "protocol", "track")
 #: run_leaderboard's own defaults (the paper's protocol), for the settings nobody gave.
 DEFAULTS: dict[str, Any] = {k: inspect.signature(run_leaderboard).parameters[k].default for k in REMEMBERED}
 

@@ -15,6 +15,10 @@ from ..protocol import PAPER, Protocol
 from .signing import folder_key, signed_line, verified
 
 
+#: The operation index of a trial of the assembly track: the task's whole assembly as one episode.
+ASSEMBLY = -1
+
+
 @dataclass(frozen=True)
 class TrialKey:
     task: str
@@ -50,6 +54,7 @@ class TrialRecord:
     # hung process, the wall-clock cap); such a trial is a failure, counted apart (`strategy_faults`)
     protocol: str = ""  # the protocol's name and hash (connector_envs.protocol); "" in a record made before
     protocol_sha: str = ""  # records carried them: the paper's protocol at the record's perturbation
+    completed: int = -1  # the assembly track's operations completed in order (-1: a per-operation trial)
 
     @property
     def protocol_id(self) -> str:
@@ -84,7 +89,16 @@ def protocol_of_record(record: TrialRecord, run_protocol: Protocol | None = None
 
 
 #: Fields a record written before them may lack (their defaults apply).
-_OPTIONAL = ("sim_fault", "model_sha", "sim_version", "seal", "strategy_fault", "protocol", "protocol_sha")
+_OPTIONAL = (
+    "sim_fault",
+    "model_sha",
+    "sim_version",
+    "seal",
+    "strategy_fault",
+    "protocol",
+    "protocol_sha",
+    "completed",
+)
 
 
 @cache
@@ -95,8 +109,9 @@ def _legacy_protocol_sha(perturbation: float) -> str:
         return f"invalid-{perturbation!r}"
 
 
-#: The most steps a record may claim, and the longest text field.
+#: The most steps a record may claim, the most operations of an assembly, and the longest text field.
 MAX_STEPS = 10**6
+MAX_OPERATIONS = 10**4
 _MAX_TEXT = 4000
 
 
@@ -146,6 +161,11 @@ def check_record(line: str, key: bytes | None) -> tuple[TrialRecord | None, str]
 def _out_of_range(r: TrialRecord) -> str:
     if not 0 <= r.steps <= MAX_STEPS:
         return f"steps {r.steps} outside 0-{MAX_STEPS}"
+    if r.operation == ASSEMBLY:
+        if not 0 <= r.completed <= MAX_OPERATIONS:
+            return f"completed {r.completed} outside 0-{MAX_OPERATIONS}"
+    elif r.operation < 0 or r.completed != -1:
+        return f"operation {r.operation} with completed {r.completed}: neither an operation's trial nor the assembly's"
     for name in ("operation", "seed", "sim_version"):
         if abs(getattr(r, name)) >= 2**63:
             return f"{name} out of range"

@@ -12,7 +12,7 @@ from typing import Any
 
 from ..env import AssemblyEnv
 from ..protocol import PAPER, Protocol
-from ..strategies import HideGroundTruth, run_episode
+from ..strategies import EachOperation, HideGroundTruth, run_episode
 from ..strategies.isolated import (
     TRIAL_TIMEOUT,
     VALID_NAMES,
@@ -24,11 +24,15 @@ from ..strategies.isolated import (
 )
 from ..strategies.sandbox import die_with_parent
 from ..task import load_task
-from .records import SIMULATION_VERSION, TrialKey, TrialRecord, model_fingerprint
+from .records import ASSEMBLY, SIMULATION_VERSION, TrialKey, TrialRecord, model_fingerprint
 from .seeds import env_seed, seal_id, strategy_seed, trial_seed
 
 #: Parallel backends of :func:`run_batches`.
 BACKENDS = ("process", "thread", "ray")
+#: The leaderboard's tracks: each operation as an episode of its own (the paper's protocol), or each task's whole
+#: assembly as one episode (the graph's order, an independent hidden offset per operation, the actual poses of
+#: earlier fastenings carried forward).
+TRACKS = ("operations", "assembly")
 
 
 def check_strategy_names(names: Sequence[str]) -> None:
@@ -69,9 +73,11 @@ def run_trial(
     A strategy that fails (an exception, a bad or non-finite action, a dead process, or more than
     ``trial_timeout`` seconds of wall clock) fails this trial: the record says why (``strategy_fault``).
     ``next_strategy``: the next trial's, whose process is started during this one (isolated only)."""
+    assembly = key.operation == ASSEMBLY  # the whole assembly as one episode
     cache = (key.task, key.operation, protocol.sha)
     if cache not in _ENVS:  # one env per operation and worker: building a model costs ~50 ms
-        _ENVS[cache] = HideGroundTruth(AssemblyEnv(key.task, operation=key.operation, protocol=protocol))
+        operation = None if assembly else key.operation
+        _ENVS[cache] = HideGroundTruth(AssemblyEnv(key.task, operation=operation, protocol=protocol))
     env = _ENVS[cache]
     check_strategy_names([key.strategy])
     seed = strategy_seed(key.task, key.operation, key.seed, secret)
@@ -86,7 +92,7 @@ def run_trial(
             )
         else:
             strategy = make_strategy(key.strategy, seed)
-        steps, _ = run_episode(env, strategy, seed=reset_seed)
+        steps, _ = run_episode(env, EachOperation(strategy) if assembly else strategy, seed=reset_seed)
     except StrategyError as exc:
         fault = str(exc)[:2000] or "StrategyError"
     except Exception as exc:  # in-process: the strategy's own exception
@@ -102,14 +108,18 @@ def run_trial(
             env.reset(seed=reset_seed)
         steps = int(base._op_steps)
     outcome = base.outcome()  # ground truth, read by the runner, never by the strategy
+    success, fastened, completed = outcome.success, outcome.fastened, -1
+    if assembly:  # every operation, in the graph's order (the errors are those of the last one reached)
+        completed = base.operations_completed()
+        success = fastened = completed == len(base.task.graph.operations())
     return TrialRecord(
         key.task,
         key.operation,
-        outcome.operation_type,
+        "assembly" if assembly else outcome.operation_type,
         key.strategy,
         key.seed,
-        outcome.success and not fault and not outcome.sim_fault,
-        outcome.fastened and not fault,
+        success and not fault and not outcome.sim_fault,
+        fastened and not fault,
         outcome.translation_error,
         outcome.rotation_error,
         steps,
@@ -122,6 +132,7 @@ def run_trial(
         fault,
         protocol.name,
         protocol.sha,
+        completed,
     )
 
 
@@ -152,11 +163,23 @@ def trial_keys(
     trials: int,
     seed: int,
     operations: Sequence[int] | None = None,
+    track: str = "operations",
 ) -> list[TrialKey]:
+    """The trials of a run: per task, each operation (``operations``: these only) or, on the ``assembly``
+    track, the whole assembly (:data:`~connector_envs.benchmark.records.ASSEMBLY`), then each strategy, then
+    ``trials`` seeds."""
+    if track not in TRACKS:
+        raise ValueError(f"track must be one of {', '.join(TRACKS)}, got {track!r}")
+    if track == "assembly" and operations is not None:
+        raise ValueError("the assembly track runs each task's whole assembly: it takes no operations")
     keys = []
     for task in tasks:
         n_ops = len(load_task(task).graph.operations())
-        for op in range(n_ops) if operations is None else operations:
+        if track == "assembly":
+            chosen: Sequence[int] = (ASSEMBLY,)
+        else:
+            chosen = range(n_ops) if operations is None else operations
+        for op in chosen:
             for strategy in strategies:
                 keys += [TrialKey(task, op, strategy, trial_seed(seed, i)) for i in range(trials)]
     return keys

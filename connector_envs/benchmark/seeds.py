@@ -62,10 +62,16 @@ def _secret_words(secret: bytes | None, purpose: int) -> list[int]:
     return [purpose, *np.frombuffer(secret, dtype=np.uint32).tolist()]
 
 
+def _operation_word(operation: int) -> int:
+    """The operation as seed entropy (non-negative): an operation's index, or for the assembly track's whole
+    episode (operation -1) a word no operation has."""
+    return operation if operation >= 0 else 2**32 + operation
+
+
 def env_seed(task: str, operation: int, seed: int, secret: bytes | None = None) -> int:
     """The env's reset seed for a trial: a hash of (task, operation, seed), so trials are independent, and of
     the run's ``secret`` in a sealed run (then unpredictable without it)."""
-    entropy = [seed, operation, zlib.crc32(task.encode()), *_secret_words(secret, 1)]
+    entropy = [seed, _operation_word(operation), zlib.crc32(task.encode()), *_secret_words(secret, 1)]
     return int(np.random.SeedSequence(entropy).generate_state(1, dtype=np.uint64)[0] >> 1)
 
 
@@ -74,5 +80,5 @@ def strategy_seed(task: str, operation: int, seed: int, secret: bytes | None = N
     a sealed run a hash unrelated to :func:`env_seed` (knowing it tells nothing of the env's)."""
     if secret is None:
         return seed
-    entropy = [seed, operation, zlib.crc32(task.encode()), *_secret_words(secret, 2)]
+    entropy = [seed, _operation_word(operation), zlib.crc32(task.encode()), *_secret_words(secret, 2)]
     return int(np.random.SeedSequence(entropy).generate_state(1, dtype=np.uint32)[0])

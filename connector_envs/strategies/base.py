@@ -98,6 +98,24 @@ class Episode:
             yield step
 
 
+class EachOperation:
+    """A per-operation strategy on a whole-assembly episode (the assembly track): reset at the start of every
+    operation (when the public ``info["operation"]`` changes), as if each were an episode of its own."""
+
+    def __init__(self, strategy: Strategy) -> None:
+        self.strategy = strategy
+        self.operation: Any = None
+
+    def reset(self, obs: np.ndarray, info: Mapping[str, Any]) -> None:
+        self.operation = info.get("operation")
+        self.strategy.reset(obs, info)
+
+    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
+        if info.get("operation") != self.operation:
+            self.reset(obs, info)
+        return self.strategy.act(obs, info)
+
+
 def run_episode(
     env: gym.Env, strategy: Strategy, seed: int | None = None, max_steps: int | None = None
 ) -> tuple[int, dict[str, Any]]:
