@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: run test test-slow test-all lint format bench venv clean demo leaderboard-full
+.PHONY: run test test-slow test-all lint format bench venv clean demo leaderboard-full leaderboard-assembly leaderboard-production leaderboard-perception
 
 venv: $(STAMP)
 
@@ -24,6 +24,15 @@ run: $(STAMP)
 # The full protocol of the paper (100 trials per operation); resumes the committed baselines/ run, hours on 2 cores.
 leaderboard-full: $(STAMP)
 	$(BIN)/connector-envs leaderboard --trials 100 --workers 2 --out baselines/leaderboard-full
+
+leaderboard-production: $(STAMP)
+	$(BIN)/connector-envs leaderboard --protocol production --trials 100 --workers 2 --out baselines/leaderboard-production
+
+leaderboard-perception: $(STAMP)
+	$(BIN)/connector-envs leaderboard --protocol perception --trials 100 --workers 2 --out baselines/leaderboard-perception
+
+leaderboard-assembly: $(STAMP)
+	$(BIN)/connector-envs leaderboard --track assembly --trials 100 --workers 2 --out baselines/assembly-paper
 
 demo: $(STAMP)
 	$(BIN)/connector-envs demo --out out/demo

@@ -216,7 +216,9 @@ SECONDS_PER_TRIAL = 0.78
 ASSEMBLY_SECONDS = {"chair": 25.0, "shoe_shelf": 20.0, "plane": 4.0, "lego_figure": 2.0}
 
 
-def _planned_trials(tasks: Sequence[str], strategies: Sequence[str], trials: int, assembly: bool = False) -> int:
+def _planned_trials(
+    tasks: Sequence[str], strategies: Sequence[str], trials: int, assembly: bool = False
+) -> int:
     from .task import load_task
 
     if assembly:

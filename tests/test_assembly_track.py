@@ -63,7 +63,7 @@ def test_each_operation_meets_a_freshly_reset_strategy_with_its_own_brief():
             briefs.append((info["operation"], info["operation_type"], info["step_budget"]))
             super().reset(obs, info)
 
-    steps, info = run_episode(env, Brief(inner), seed=4)
+    _, info = run_episode(env, Brief(inner), seed=4)
     ops = env.task.graph.operations()
     assert inner.resets == list(range(len(ops)))  # once per operation, at its first observation
     assert env.operations_completed() == len(ops) and all(info["operation_success"].values())
@@ -109,7 +109,9 @@ def test_a_tracks_run_records_resumes_and_reports(tmp_path):
     kw = {"tasks": ["lego_figure"], "strategies": ["grid"], "trials": 2, "seeds": "public", "progress": False}
     board = run_leaderboard(out, track="assembly", **kw)
     records = load_records(out / "trials.jsonl")
-    assert len(records) == 2 and all(r.operation == ASSEMBLY and r.operation_type == "assembly" for r in records)
+    assert len(records) == 2 and all(
+        r.operation == ASSEMBLY and r.operation_type == "assembly" for r in records
+    )
     n_ops = len(AssemblyEnv("lego_figure").task.graph.operations())
     for r in records:
         assert 0 <= r.completed <= n_ops and r.success == (r.completed == n_ops) and not r.sim_fault
@@ -117,7 +119,12 @@ def test_a_tracks_run_records_resumes_and_reports(tmp_path):
     assert row["trials"] == 2 and row["operations"] == n_ops
     assert row["completed"] == pytest.approx(np.mean([r.completed for r in records]))
     assert board["settings"]["track"] == "assembly"
-    assert {p.name for p in out.iterdir()} >= {"assembly.json", "assembly.md", "assembly.png", "settings.json"}
+    assert {p.name for p in out.iterdir()} >= {
+        "assembly.json",
+        "assembly.md",
+        "assembly.png",
+        "settings.json",
+    }
     assert "operations completed in order" in (out / "assembly.md").read_text()
     assert json.loads((out / "settings.json").read_text())["track"] == "assembly"
     # resumed: nothing runs again, the same table

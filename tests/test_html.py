@@ -84,3 +84,39 @@ def test_the_page_sorts_in_a_real_browser_and_renders(tmp_path):
     # positive control: a page whose script is broken fails the check
     page.write_text(re.sub(r"sortTable\(table, 1\);", "sortTable(table, 1); throw 0;", page.read_text()))
     assert any("did not run" in p for p in html_check.check(page, board, tmp_path))
+
+
+def test_the_site_holds_each_run_as_a_view():
+    from connector_envs.benchmark.html import html_site
+
+    paper = json.loads((FULL / "leaderboard.json").read_text())
+    assembly = {
+        "track": "assembly",
+        "trials": 2,
+        "rows": [
+            {
+                "strategy": "grid",
+                "task": "plane",
+                "trials": 2,
+                "success": 0.5,
+                "ci95": [0.09, 0.91],
+                "completed": 9.5,
+                "operations": 12,
+                "steps": 1000.0,
+                "seconds": 50.0,
+            }
+        ],
+        "sim_faults": {},
+        "settings": {"trials": 2},
+    }
+    production = {**paper, "settings": {**paper["settings"], "protocol": {"name": "production", "sha": "x"}}}
+    text = html_site([("paper", paper, None), ("production", production, None), ("assembly", assembly, None)])
+    page = _Cells()
+    page.feed(text)
+    assert text.count('<section class="view"') == 3 and text.count("<button data-view=") == 3
+    assert "grid (paper, Isaac Lab) 0.733" in " ".join(page.tables["tasks"])  # the paper level's anchor
+    assert not any("Isaac Lab" in row for row in page.tables["tasks-1"])  # not beside another protocol's
+    assert page.tables["tasks-2"][1] == "grid Plane 0.500 [0.09, 0.91] 9.5 of 12 1000 50 2"
+    assert "showView" in text
+    with pytest.raises(ValueError, match="distinct names"):
+        html_site([("paper", paper, None), ("paper", paper, None)])

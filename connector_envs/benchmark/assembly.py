@@ -38,7 +38,9 @@ def aggregate_assembly(records: list[TrialRecord], control_frequency: float) -> 
     """
     stray = [r.key for r in records if r.operation != ASSEMBLY]
     if stray:
-        raise ValueError(f"{len(stray)} records are per-operation trials, not the assembly's, e.g. {stray[0]}")
+        raise ValueError(
+            f"{len(stray)} records are per-operation trials, not the assembly's, e.g. {stray[0]}"
+        )
     sim_faults: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
     strategy_faults: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
     groups: dict[tuple[str, str], list[TrialRecord]] = defaultdict(list)
@@ -111,9 +113,13 @@ def assembly_markdown(board: dict[str, Any]) -> str:
     )
     n_strategy, where = _faults(board.get("strategy_faults", {}))
     if n_strategy:
-        lines.append(f"**Strategy faults**: {n_strategy} trials ({where}), counted as the strategy's failures.")
+        lines.append(
+            f"**Strategy faults**: {n_strategy} trials ({where}), counted as the strategy's failures."
+        )
     if settings.get("rejected"):
-        lines.append(f"**Rejected lines**: {settings['rejected']} lines of the records file were not counted.")
+        lines.append(
+            f"**Rejected lines**: {settings['rejected']} lines of the records file were not counted."
+        )
     if settings.get("missing"):
         lines.append(f"**Incomplete**: {settings['missing']} trials of these settings have not run yet.")
     return "\n".join(lines) + "\n"
@@ -140,7 +146,9 @@ def plot_assembly(board: dict[str, Any], path: Path) -> None:
     width = 0.8 / max(1, len(strategies))
     x = np.arange(len(tasks))
     for i, s in enumerate(strategies):
-        share = [cell[(s, t)]["completed"] / cell[(s, t)]["operations"] if (s, t) in cell else 0.0 for t in tasks]
+        share = [
+            cell[(s, t)]["completed"] / cell[(s, t)]["operations"] if (s, t) in cell else 0.0 for t in tasks
+        ]
         success = [cell[(s, t)]["success"] if (s, t) in cell else 0.0 for t in tasks]
         bars = ax.bar(x + i * width, share, width, alpha=0.35, color=f"C{i}")
         ax.bar(x + i * width, success, width, color=f"C{i}", label=s)

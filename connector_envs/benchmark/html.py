@@ -28,6 +28,7 @@ tr.paper td { color: #777; font-style: italic; }
 td .ci { color: #888; font-size: 0.85em; }
 details { margin: 0.3em 0; } summary { cursor: pointer; font-weight: 600; }
 img { max-width: 100%; }
+nav button { margin-right: 0.5em; padding: 0.3em 0.8em; } nav button.active { font-weight: 700; }
 """
 
 SCRIPT = """
@@ -64,10 +65,8 @@ def _cell(value: float | None, ci: list[float] | None = None) -> str:
     return f'<td data-value="{value:.6f}">{value:.3f}{interval}</td>'
 
 
-def html_page(
-    board: dict[str, Any], plot_png: Path | None = None, title: str = "connector-envs leaderboard"
-) -> str:
-    """The page for a leaderboard dictionary (:func:`~connector_envs.benchmark.report.aggregate`'s)."""
+def _board_body(board: dict[str, Any], table_id: str = "tasks") -> str:
+    """A per-operation leaderboard's paragraph, task table (``table_id``) and per-task drill-downs."""
     settings = board.get("settings", {})
     tasks = list(settings.get("tasks") or sorted({r["task"] for r in board["operations"]}))
     e = html.escape
@@ -77,10 +76,12 @@ def html_page(
         cis = board.get("tasks_ci95", {}).get(strategy, {})
         cells = "".join(_cell(rates.get(t), cis.get(t)) for t in tasks)
         rows.append(f"<tr><td>{e(strategy)}</td>{cells}</tr>")
-    for strategy, rates in PAPER_TABLE4.items():
-        if strategy in board["tasks"]:
-            cells = "".join(_cell(rates.get(t)) for t in tasks)
-            rows.append(f'<tr class="paper"><td>{e(strategy)} (paper, Isaac Lab)</td>{cells}</tr>')
+    protocol = settings.get("protocol") or {}
+    if protocol.get("name", "paper") == "paper":  # the paper's Table 4 anchors its own protocol only
+        for strategy, rates in PAPER_TABLE4.items():
+            if strategy in board["tasks"]:
+                cells = "".join(_cell(rates.get(t)) for t in tasks)
+                rows.append(f'<tr class="paper"><td>{e(strategy)} (paper, Isaac Lab)</td>{cells}</tr>')
     drill = []
     for t in tasks:
         ops = [r for r in board["operations"] if r["task"] == t]
@@ -104,25 +105,119 @@ def html_page(
     faults = sum(n for v in board.get("sim_faults", {}).values() for n in v.values())
     per_op = settings.get("trials", "?")
     bound = settings.get("perturbation", 0.003) * 1000
-    image = ""
-    if plot_png is not None and plot_png.is_file():
-        data = base64.b64encode(plot_png.read_bytes()).decode()
-        image = f'<h2>Plot</h2><img alt="success per task and strategy" src="data:image/png;base64,{data}">'
+    name = f"protocol {e(protocol['name'])} ({e(protocol.get('sha', ''))}), " if protocol.get("name") else ""
+    return f"""<p>{board["trials"]} trials ({per_op} per operation and strategy), {name}hidden offset bound {bound:g} mm,
+seeds from {settings.get("seed", "?")}; {faults} ended in a simulator fault (counted apart). Success rate per task
+with its 95 % Wilson interval; click a column to sort. The paper's rows (italic) come from a different
+simulator (Isaac Lab): an anchor, not a target.</p>
+<table id="{table_id}" class="sortable"><thead><tr><th>strategy</th>{head}</tr></thead>
+<tbody>{"".join(rows)}</tbody></table>
+<h3>Per operation</h3>
+{"".join(drill)}"""
+
+
+def _assembly_body(board: dict[str, Any], table_id: str) -> str:
+    """The assembly track's paragraph and table (:func:`~connector_envs.benchmark.assembly.aggregate_assembly`)."""
+    e = html.escape
+    settings = board.get("settings", {})
+    rows = []
+    for r in board["rows"]:
+        share = r["completed"] / r["operations"] if r["operations"] else 0.0
+        rows.append(
+            f"<tr><td>{e(r['strategy'])}</td><td>{e(TITLES.get(r['task'], r['task']))}</td>"
+            f"{_cell(r['success'], r['ci95'])}"
+            f'<td data-value="{share:.6f}">{r["completed"]:.1f} of {r["operations"]}</td>'
+            f'<td data-value="{r["steps"]:.1f}">{r["steps"]:.0f}</td>'
+            f'<td data-value="{r["seconds"]:.3f}">{r["seconds"]:.0f}</td>'
+            f'<td data-value="{r["trials"]}">{r["trials"]}</td></tr>'
+        )
+    faults = sum(n for v in board.get("sim_faults", {}).values() for n in v.values())
+    per_task = settings.get("trials", "?")
+    return f"""<p>{board["trials"]} trials ({per_task} per task and strategy): each task's whole assembly as one
+episode, every operation in the graph's order with a hidden offset of its own, the parts fastened before
+keeping the poses they really reached. A trial succeeds when every operation succeeds; {faults} ended in a
+simulator fault (counted apart).</p>
+<table id="{table_id}" class="sortable"><thead><tr><th>strategy</th><th>task</th><th>success</th>
+<th>operations completed in order</th><th>steps</th><th>simulated s</th><th>trials</th></tr></thead>
+<tbody>{"".join(rows)}</tbody></table>"""
+
+
+def _image(plot_png: Path | None, alt: str) -> str:
+    if plot_png is None or not plot_png.is_file():
+        return ""
+    data = base64.b64encode(plot_png.read_bytes()).decode()
+    return f'<img alt="{html.escape(alt)}" src="data:image/png;base64,{data}">'
+
+
+def _document(title: str, body: str, script: str = SCRIPT) -> str:
+    e = html.escape
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{e(title)}</title>
 <meta name="viewport" content="width=device-width, initial-scale=1"><style>{STYLE}</style></head>
 <body>
 <h1>{e(title)}</h1>
-<p>{board["trials"]} trials ({per_op} per operation and strategy), hidden offset bound {bound:g} mm, seeds from
-{settings.get("seed", "?")}; {faults} ended in a simulator fault (counted apart). Success rate per task with
-its 95 % Wilson interval; click a column to sort. The paper's rows (italic) come from a different
-simulator (Isaac Lab): an anchor, not a target.</p>
-<table id="tasks" class="sortable"><thead><tr><th>strategy</th>{head}</tr></thead>
-<tbody>{"".join(rows)}</tbody></table>
-<h2>Per operation</h2>
-{"".join(drill)}
-{image}
+{body}
 <pre id="selftest"></pre>
-<script>{SCRIPT}</script>
+<script>{script}</script>
 </body></html>
 """
+
+
+def html_page(
+    board: dict[str, Any], plot_png: Path | None = None, title: str = "connector-envs leaderboard"
+) -> str:
+    """The page for a leaderboard dictionary (:func:`~connector_envs.benchmark.report.aggregate`'s)."""
+    image = _image(plot_png, "success per task and strategy")
+    return _document(title, _board_body(board) + (f"<h2>Plot</h2>{image}" if image else ""))
+
+
+#: Switches the site's views: a button per view; ``#NAME`` in the address opens that one.
+VIEW_SCRIPT = """
+function showView(name) {
+  document.querySelectorAll('section.view').forEach(s => { s.hidden = s.dataset.view !== name; });
+  document.querySelectorAll('nav button').forEach(b => b.classList.toggle('active', b.dataset.view === name));
+}
+const views = Array.from(document.querySelectorAll('section.view')).map(s => s.dataset.view);
+document.querySelectorAll('nav button').forEach(b => b.addEventListener('click', () => {
+  showView(b.dataset.view); history.replaceState(null, '', '#' + b.dataset.view);
+}));
+const wanted = decodeURIComponent(location.hash.slice(1));
+showView(views.includes(wanted) ? wanted : views[0]);
+if (location.hash.startsWith('#view-selftest=')) {
+  const name = decodeURIComponent(location.hash.slice('#view-selftest='.length));
+  showView(name);
+  document.getElementById('selftest').textContent = 'shown: ' + Array.from(document.querySelectorAll('section.view'))
+    .filter(s => !s.hidden).map(s => s.dataset.view).join(' | ');
+}
+"""
+
+
+def html_site(
+    views: list[tuple[str, dict[str, Any], Path | None]], title: str = "connector-envs leaderboard"
+) -> str:
+    """One page holding several leaderboards, switched by a button each (the levels, the assembly track):
+    ``views`` are ``(name, board, plot)``, a per-operation board (:func:`~connector_envs.benchmark.report.aggregate`)
+    or the assembly track's (``board["track"] == "assembly"``). The first view's task table has the id
+    ``tasks`` (the page's ``#selftest`` sorts it); ``#NAME`` opens view NAME.
+
+    Raises:
+        ValueError: no view, or two with one name.
+    """
+    names = [name for name, _, _ in views]
+    if not views or len(set(names)) != len(names):
+        raise ValueError(f"a site needs views with distinct names, got {names}")
+    e = html.escape
+    nav = "".join(f'<button data-view="{e(n)}">{e(n)}</button>' for n in names)
+    sections = []
+    for i, (name, board, plot) in enumerate(views):
+        table_id = "tasks" if i == 0 else f"tasks-{i}"
+        body = (
+            _assembly_body(board, table_id)
+            if board.get("track") == "assembly"
+            else _board_body(board, table_id)
+        )
+        image = _image(plot, f"{name}: success per task and strategy")
+        sections.append(
+            f'<section class="view" data-view="{e(name)}"><h2>{e(name)}</h2>{body}{image}</section>'
+        )
+    return _document(title, f"<nav>{nav}</nav>" + "".join(sections), SCRIPT + VIEW_SCRIPT)

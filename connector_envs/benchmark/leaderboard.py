@@ -184,7 +184,9 @@ def run_leaderboard(
         warnings.warn(f"{path}: {len(problems)} lines rejected (not counted): {problems[0]}", stacklevel=2)
     if report_only and not records:
         raise FileNotFoundError(f"{path} holds no record of these settings: nothing to report")
-    board = aggregate_assembly(records, proto.control_frequency) if track == "assembly" else aggregate(records)
+    board = (
+        aggregate_assembly(records, proto.control_frequency) if track == "assembly" else aggregate(records)
+    )
     board["settings"] = {
         "track": track,
         "tasks": list(tasks),

@@ -14,7 +14,6 @@ from pathlib import Path
 from ..protocol import PAPER, Protocol
 from .signing import folder_key, signed_line, verified
 
-
 #: The operation index of a trial of the assembly track: the task's whole assembly as one episode.
 ASSEMBLY = -1
 
