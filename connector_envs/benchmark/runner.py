@@ -24,6 +24,7 @@ from ..strategies.isolated import (
 )
 from ..strategies.sandbox import die_with_parent
 from ..task import load_task
+from .flights import run_in_flight
 from .records import ASSEMBLY, SIMULATION_VERSION, TrialKey, TrialRecord, model_fingerprint
 from .seeds import env_seed, seal_id, strategy_seed, trial_seed
 
@@ -53,7 +54,18 @@ def check_strategy_names(names: Sequence[str]) -> None:
             resolve_policy(name.removeprefix("policy:"))  # raises, listing the shipped names
 
 
-_ENVS: dict[tuple[str, int, str], Any] = {}  # (task, operation, protocol hash) -> env
+_ENVS: dict[tuple[str, int, str, int], Any] = {}  # (task, operation, protocol hash, slot) -> env
+
+
+def env_for(key: TrialKey, protocol: Protocol, slot: int = 0) -> Any:
+    """The env of ``key``'s operation (its whole assembly on the assembly track) under ``protocol``, behind
+    :class:`~connector_envs.strategies.HideGroundTruth`: one per operation, worker and ``slot`` (trials in
+    flight together each need their own; building a model costs ~50 ms)."""
+    cache = (key.task, key.operation, protocol.sha, slot)
+    if cache not in _ENVS:
+        operation = None if key.operation == ASSEMBLY else key.operation
+        _ENVS[cache] = HideGroundTruth(AssemblyEnv(key.task, operation=operation, protocol=protocol))
+    return _ENVS[cache]
 
 
 def run_trial(
@@ -74,11 +86,7 @@ def run_trial(
     ``trial_timeout`` seconds of wall clock) fails this trial: the record says why (``strategy_fault``).
     ``next_strategy``: the next trial's, whose process is started during this one (isolated only)."""
     assembly = key.operation == ASSEMBLY  # the whole assembly as one episode
-    cache = (key.task, key.operation, protocol.sha)
-    if cache not in _ENVS:  # one env per operation and worker: building a model costs ~50 ms
-        operation = None if assembly else key.operation
-        _ENVS[cache] = HideGroundTruth(AssemblyEnv(key.task, operation=operation, protocol=protocol))
-    env = _ENVS[cache]
+    env = env_for(key, protocol)
     check_strategy_names([key.strategy])
     seed = strategy_seed(key.task, key.operation, key.seed, secret)
     t0 = time.perf_counter()
@@ -102,13 +110,27 @@ def run_trial(
     finally:
         if isinstance(strategy, IsolatedStrategy):
             strategy.close()
-    base = env.unwrapped
     if fault:
         if strategy is None:  # it failed before the episode began: the record is of this trial's start
             env.reset(seed=reset_seed)
-        steps = int(base._op_steps)
-    outcome = base.outcome()  # ground truth, read by the runner, never by the strategy
+        steps = int(env.unwrapped._op_steps)
+    return trial_record(key, env.unwrapped, protocol, secret, steps, time.perf_counter() - t0, fault)
+
+
+def trial_record(
+    key: TrialKey,
+    base: AssemblyEnv,
+    protocol: Protocol,
+    secret: bytes | None,
+    steps: int,
+    wall: float,
+    fault: str,
+) -> TrialRecord:
+    """The record of ``key``'s trial, ended in ``base`` (the unwrapped env: its ground truth, read by the
+    runner, never by the strategy) after ``steps`` steps and ``wall`` seconds; ``fault``: the strategy's."""
+    outcome = base.outcome()
     success, fastened, completed = outcome.success, outcome.fastened, -1
+    assembly = key.operation == ASSEMBLY
     if assembly:  # every operation, in the graph's order (the errors are those of the last one reached)
         completed = base.operations_completed()
         success = fastened = completed == len(base.task.graph.operations())
@@ -123,7 +145,7 @@ def run_trial(
         outcome.translation_error,
         outcome.rotation_error,
         steps,
-        time.perf_counter() - t0,
+        wall,
         protocol.perturbation,
         outcome.sim_fault,
         model_fingerprint(key.strategy),
@@ -143,16 +165,13 @@ def run_batch(
     secret: bytes | None = None,
     trial_timeout: float = TRIAL_TIMEOUT,
 ) -> list[TrialRecord]:
-    """``keys``' trials one after another; isolated, each next trial's strategy process is started during a
-    trial (measured faster at 1 and at 2 workers on 2 cores: benchmarks/isolation_overhead.py)."""
-    nexts: list[str | None] = [None] * len(keys)
-    if isolate:
-        nexts[:-1] = [k.strategy for k in keys[1:]]
+    """``keys``' trials; isolated, two at a time stepped in turn (:mod:`.flights`: one trial's env steps
+    while the other's strategy thinks), each next trial's strategy process started during a trial
+    (benchmarks/isolation_overhead.py measures what isolation costs)."""
+    if not isolate:
+        return [run_trial(k, protocol, False, secret, trial_timeout) for k in keys]
     try:
-        return [
-            run_trial(k, protocol, isolate, secret, trial_timeout, n)
-            for k, n in zip(keys, nexts, strict=True)
-        ]
+        return run_in_flight(keys, protocol, secret, trial_timeout)
     finally:
         close_spare()
 

@@ -280,10 +280,16 @@ class StrategyProcess:
             os.sched_yield()
         return bool(self.poller.poll(max(1, int(wait * 1000))))
 
-    def _reply(self, what: str, deadline: float) -> bytes:
-        wait = min(TIMEOUT, deadline - time.monotonic())
+    def answered(self) -> bool:
+        """Whether a reply is waiting to be read (no waiting)."""
+        return bool(self.poller.poll(0))
+
+    def _reply(self, what: str, deadline: float, wait: float | None = None) -> bytes:
+        """The payload of the reply to the message ``what``, waited for up to ``wait`` seconds (default
+        :data:`TIMEOUT`), never past ``deadline``."""
+        wait = min(TIMEOUT if wait is None else wait, deadline - time.monotonic())
         try:
-            if wait <= 0 or not self._answered(wait):
+            if wait <= 0 or not (self.answered() or self._answered(wait)):
                 self.close()
                 capped = deadline - time.monotonic() <= 0
                 raise StrategyError(
@@ -306,6 +312,12 @@ class StrategyProcess:
     def request(self, deadline: float, *msg: Any) -> bytes:
         """Send ``msg`` (``("new", seed)``, ``("reset", obs, info)``, ``("act", obs, info)``) and return the
         reply's payload; an ``act`` with the info last sent goes as :data:`ACT` and the observation."""
+        self.send(deadline, *msg)
+        return self._reply(msg[0], deadline)
+
+    def send(self, deadline: float, *msg: Any) -> None:
+        """Send ``msg`` without waiting for its reply (:meth:`request` waits; the next read must be
+        ``self._reply(msg[0], deadline)``)."""
         self.ready(deadline)
         try:
             if msg[0] == "act" and msg[2] == self.info:
@@ -317,7 +329,6 @@ class StrategyProcess:
         except (OSError, BrokenPipeError) as exc:
             self.close()
             raise StrategyError(f"the strategy's process died ({exc!r})") from exc
-        return self._reply(msg[0], deadline)
 
     def close(self, wait: bool = True) -> None:
         """Kill the process and everything it started (its process group), remove its scratch folder; with
@@ -428,9 +439,25 @@ class IsolatedStrategy:
         )
 
     def act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> np.ndarray:
-        reply = self.server.request(
+        self.send_act(obs, info)
+        return self.receive_act()
+
+    def send_act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> None:
+        """The first half of :meth:`act`: the observation is on its way, the strategy thinks while the caller
+        does something else (the runner steps another trial's env); :meth:`receive_act` takes the action."""
+        self.server.send(
             self.deadline, "act", np.asarray(obs, dtype=np.float32).tobytes(), public(dict(info or {}))
         )
+
+    def receive_act(self, wait: float | None = None) -> np.ndarray:
+        """The action for the observation :meth:`send_act` sent (waiting for it up to ``wait`` seconds,
+        default :data:`TIMEOUT`), checked.
+
+        Raises:
+            StrategyError: the process failed, did not answer in time, or answered something that is not a
+                finite action.
+        """
+        reply = self.server._reply("act", self.deadline, wait)
         if len(reply) != 8 * ACTION_SIZE:
             self.server.close()  # out of step with the protocol: never read from it again
             raise StrategyError(
