@@ -303,12 +303,13 @@ def model_fingerprint(strategy: str) -> str:
     ``py:module:Class`` ``py-`` and the hash of its source (:func:`source_fingerprint`). A retrained model at
     the same path, a changed scripted strategy or changed code gets a new one, so the old records are not
     taken for its own (they are rerun, and kept in the file)."""
+    from ..strategies.isolated import py_target
     from ..strategies.search import STRATEGIES
 
     if strategy in STRATEGIES:
         return f"scripted-{STRATEGIES[strategy].version}"
     if strategy.startswith("py:"):
-        return "py-" + source_fingerprint(strategy.removeprefix("py:").split(":")[0])
+        return "py-" + source_fingerprint(py_target(strategy)[0])
     if not strategy.startswith("policy:"):
         return ""
     from ..strategies.shipped import resolve_policy

@@ -69,9 +69,25 @@ VALID_NAMES = f"{', '.join(STRATEGIES)}, policy:PATH/model.zip, policy:NAME (shi
 
 def is_strategy_name(name: str) -> bool:
     """A scripted strategy's name, ``policy:PATH`` or ``py:module:Class``."""
-    return (
-        name in STRATEGIES or name.startswith("policy:") or (name.startswith("py:") and name.count(":") == 2)
-    )
+    if name in STRATEGIES or name.startswith("policy:"):
+        return True
+    try:
+        py_target(name)
+    except KeyError:
+        return False
+    return True
+
+
+def py_target(name: str) -> tuple[str, str]:
+    """``(module, class)`` of a ``py:module:Class`` strategy name.
+
+    Raises:
+        KeyError: not such a name (the message lists the valid ones).
+    """
+    module, sep, cls = name.removeprefix("py:").partition(":")
+    if not name.startswith("py:") or not sep or not module or not cls or ":" in cls:
+        raise KeyError(f"unknown strategy {name!r}; valid: {VALID_NAMES}")
+    return module, cls
 
 
 def make_strategy(name: str, seed: int) -> Any:
@@ -88,9 +104,7 @@ def make_strategy(name: str, seed: int) -> Any:
         from .learned import TrainedPolicy
 
         return TrainedPolicy(name.removeprefix("policy:"), seed=seed)
-    if not is_strategy_name(name):
-        raise KeyError(f"unknown strategy {name!r}; valid: {VALID_NAMES}")
-    module, cls = name.removeprefix("py:").split(":")
+    module, cls = py_target(name)
     return getattr(importlib.import_module(module), cls)(seed=seed)
 
 
@@ -146,7 +160,7 @@ def _warm(name: str) -> None:  # pragma: no cover - runs in the child process
     the file is most of a policy trial's start). A failure is left for the trial to report."""
     try:
         if name.startswith("py:"):
-            importlib.import_module(name.removeprefix("py:").split(":")[0])
+            importlib.import_module(py_target(name)[0])
         elif name.startswith("policy:"):
             make_strategy(name, 0)
     except Exception:
