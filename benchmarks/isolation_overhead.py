@@ -1,13 +1,15 @@
 """What the confined process per trial costs (#28 item 5), on the full protocol's workload.
 
 For each task, the same trials run in-process (the anchor) and isolated (a fresh confined process per
-trial, forked from the fork server, the next one started during a trial), on ``--workers`` workers, with
+trial, forked from the fork server, the next one started during a trial, two trials in flight per worker:
+:mod:`connector_envs.benchmark.flights`), on ``--workers`` workers, with
 public seeds so that both runs are the same trials. Trials come as the full protocol runs them: ``--trials``
 consecutive trials of one strategy and operation (the protocol's batches hold 8), ``--operations`` operations
 of each task (spread over the task), Grid and Spiral. Printed per task, both measured in the same run:
 
-- per trial: the isolated trials' summed wall time (each record's ``wall_time``: taking the process started
-  ahead, the episode with every step's crossing, starting the next one, closing) over the anchor's, each
+- per trial: the isolated trials' summed wall time (each record's ``wall_time``: its share of the worker,
+  taking the process started ahead, the episode with every step's crossing, starting the next one,
+  closing) over the anchor's, each
   trial's fastest over ``--repeat`` runs (the machines here are shared: noise only adds time, and a burst
   of it in one run moved a task's ratio by 0.3). A full
   protocol's wall time is this sum over its 21 200 trials divided by the workers, so this is the ratio that

@@ -29,8 +29,10 @@ def test_trials_in_flight_together_record_what_they_record_alone():
     alone = [run_trial(k, PAPER, isolate=False) for k in keys]
     assert _outcomes(together) == _outcomes(alone)
     assert len({r.success for r in alone}) == 2 or len({r.steps for r in alone}) > 1  # not all alike
-    # each trial's wall time is its share of the worker's time, not the time another trial shared with it
-    assert sum(r.wall_time for r in together) <= elapsed * 1.01 + 0.05
+    # each trial's wall time is its share of the worker's time, not the time another trial shared with it;
+    # together they are the worker's (but for building the envs, as for a trial run alone)
+    shares = sum(r.wall_time for r in together)
+    assert 0.7 * elapsed < shares <= elapsed * 1.01 + 0.05, (shares, elapsed)
     assert _outcomes(run_in_flight(keys, PAPER, None, 600.0, in_flight=1)) == _outcomes(alone)
     with pytest.raises(ValueError, match="in_flight"):
         run_in_flight(keys, PAPER, None, 600.0, in_flight=0)

@@ -149,23 +149,30 @@ def run_in_flight(
     flying: dict[int, tuple[int, _Flight]] = {}  # slot -> (index in keys, trial)
     records: dict[int, TrialRecord] = {}
 
-    def timed(slot: int, work: Any, *args: Any) -> Any:
-        """``work(*args)`` for the trial in ``slot``, its time lent to the other trials' caps."""
+    clock = [time.perf_counter()]  # up to when the worker's time is counted in some trial's wall_time
+
+    def timed(slot: int, work: Any, *args: Any) -> tuple[Any, float]:
+        """``work(*args)`` for the trial in ``slot``, its time lent to the other trials' caps; returns its
+        result and the worker's time since the last call (the loop's own and its waiting: to be counted in
+        this trial's wall_time besides its own, so that the trials' wall_times add up to the worker's)."""
         start = time.perf_counter()
         result = work(*args)
-        spent = time.perf_counter() - start
+        end = time.perf_counter()
         for other, (_, flight) in flying.items():
             if other != slot:
-                flight.lend(spent)
-        return result
+                flight.lend(end - start)
+        idle, clock[0] = start - clock[0], end
+        return result, idle
 
     def open_flight(key: TrialKey, slot: int, upcoming: str | None) -> _Flight:
+        # building the env (once per operation, slot and worker) is no trial's time, as in run_trial
         return _Flight(key, env_for(key, protocol, slot), protocol, secret, trial_timeout, upcoming)
 
     def start(slot: int) -> None:
         while queue:
             i, key = queue.popleft()
-            flight = timed(slot, open_flight, key, slot, queue[0][1].strategy if queue else None)
+            flight, idle = timed(slot, open_flight, key, slot, queue[0][1].strategy if queue else None)
+            flight.spent += idle
             if not flight.done:
                 flying[slot] = (i, flight)
                 return
@@ -173,7 +180,8 @@ def run_in_flight(
 
     def advance(slot: int, wait: float | None = None) -> None:
         i, flight = flying[slot]
-        timed(slot, flight.advance, wait)
+        _, idle = timed(slot, flight.advance, wait)
+        flight.spent += idle
         if flight.done:
             records[i] = flight.record()
             del flying[slot]
