@@ -74,7 +74,6 @@ def run_trial(
     isolate: bool = True,
     secret: bytes | None = None,
     trial_timeout: float = TRIAL_TIMEOUT,
-    next_strategy: str | None = None,
 ) -> TrialRecord:
     """One trial: the strategy sees the env only through :class:`~connector_envs.strategies.HideGroundTruth`,
     from its own confined process unless ``isolate`` is False (:class:`~connector_envs.strategies.isolated.IsolatedStrategy`:
@@ -84,7 +83,8 @@ def run_trial(
 
     A strategy that fails (an exception, a bad or non-finite action, a dead process, or more than
     ``trial_timeout`` seconds of wall clock) fails this trial: the record says why (``strategy_fault``).
-    ``next_strategy``: the next trial's, whose process is started during this one (isolated only)."""
+    (A run's batches go through :func:`run_batch`: two isolated trials in flight, each next trial's process
+    started ahead.)"""
     assembly = key.operation == ASSEMBLY  # the whole assembly as one episode
     env = env_for(key, protocol)
     check_strategy_names([key.strategy])
@@ -95,9 +95,7 @@ def run_trial(
     strategy: Any = None
     try:
         if isolate:
-            strategy = IsolatedStrategy(
-                key.strategy, seed, deadline=time.monotonic() + trial_timeout, next_name=next_strategy
-            )
+            strategy = IsolatedStrategy(key.strategy, seed, deadline=time.monotonic() + trial_timeout)
         else:
             strategy = make_strategy(key.strategy, seed)
         steps, _ = run_episode(env, EachOperation(strategy) if assembly else strategy, seed=reset_seed)
