@@ -59,10 +59,7 @@ def level_section(level: str, out: Path) -> str:
     board = run_leaderboard(out, **settings_for(out), report_only=True, progress=False)
     low, gaps = separation(board)
     n_ops = len({(r["task"], r["operation"]) for r in board["operations"]})
-    table = markdown(board).split("\n\n")[0].splitlines()
-    if level != "paper":  # the paper's Table 4 is an anchor of its own protocol only
-        table = [line for line in table if "(paper, Isaac Lab)" not in line]
-    lines = [f"#### `{level}` (`{out.relative_to(ROOT)}`)", "", *table, ""]
+    lines = [f"#### `{level}` (`{out.relative_to(ROOT)}`)", "", markdown(board).split("\n\n")[0], ""]
     lines.append(
         f"Best scripted strategy below {BELOW} on {len(low)} of {len(board['tasks'].get(COMPETENT[0], {}))} "
         f"tasks{' (' + ', '.join(TITLES.get(t, t) for t in low) + ')' if low else ''}; the two best of "

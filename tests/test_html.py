@@ -120,3 +120,33 @@ def test_the_site_holds_each_run_as_a_view():
     assert "showView" in text
     with pytest.raises(ValueError, match="distinct names"):
         html_site([("paper", paper, None), ("paper", paper, None)])
+
+
+def test_table_4_stands_only_beside_the_papers_protocol():
+    from connector_envs.benchmark import markdown
+
+    paper = json.loads((FULL / "leaderboard.json").read_text())
+    other = {**paper, "settings": {**paper["settings"], "protocol": {"name": "production", "sha": "x"}}}
+    assert "(paper, Isaac Lab)" in markdown(paper)  # positive control
+    assert "(paper, Isaac Lab)" not in markdown(other) and "Protocol production" in markdown(other)
+    assert "an anchor, not a target" in html_page(paper) and "an anchor, not a target" not in html_page(other)
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="needs chromium (apt-get install chromium)")
+def test_the_site_switches_views_in_a_real_browser(tmp_path):
+    from connector_envs.benchmark.html import html_site
+
+    paper = json.loads((FULL / "leaderboard.json").read_text())
+    other = {**paper, "settings": {**paper["settings"], "protocol": {"name": "production", "sha": "x"}}}
+    page = tmp_path / "site.html"
+    page.write_text(html_site([("paper", paper, None), ("production", other, None)]))
+    spec = importlib.util.spec_from_file_location(
+        "html_check", FULL.parent.parent / "benchmarks" / "html_check.py"
+    )
+    html_check = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(html_check)
+    for view in ("paper", "production"):
+        dom = html_check.chromium(
+            "--virtual-time-budget=3000", "--dump-dom", page.resolve().as_uri() + f"#view-selftest={view}"
+        ).stdout
+        assert f'<pre id="selftest">shown: {view}</pre>' in dom

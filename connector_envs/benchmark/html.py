@@ -106,10 +106,14 @@ def _board_body(board: dict[str, Any], table_id: str = "tasks") -> str:
     per_op = settings.get("trials", "?")
     bound = settings.get("perturbation", 0.003) * 1000
     name = f"protocol {e(protocol['name'])} ({e(protocol.get('sha', ''))}), " if protocol.get("name") else ""
+    anchor = (
+        " The paper's rows (italic) come from a different simulator (Isaac Lab): an anchor, not a target."
+        if protocol.get("name", "paper") == "paper"
+        else ""
+    )
     return f"""<p>{board["trials"]} trials ({per_op} per operation and strategy), {name}hidden offset bound {bound:g} mm,
 seeds from {settings.get("seed", "?")}; {faults} ended in a simulator fault (counted apart). Success rate per task
-with its 95 % Wilson interval; click a column to sort. The paper's rows (italic) come from a different
-simulator (Isaac Lab): an anchor, not a target.</p>
+with its 95 % Wilson interval; click a column to sort.{anchor}</p>
 <table id="{table_id}" class="sortable"><thead><tr><th>strategy</th>{head}</tr></thead>
 <tbody>{"".join(rows)}</tbody></table>
 <h3>Per operation</h3>

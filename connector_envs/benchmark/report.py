@@ -111,18 +111,21 @@ def markdown(board: dict[str, Any]) -> str:
             for t in tasks
         ]
         lines.append(f"| {s} (connector-envs, MuJoCo) | " + " | ".join(cells) + " |")
-    for s, v in PAPER_TABLE4.items():
+    settings = board.get("settings", {})
+    protocol_name = (settings.get("protocol") or {}).get("name", "paper")
+    paper = protocol_name == "paper"
+    for s, v in PAPER_TABLE4.items() if paper else ():  # Table 4 anchors the paper's protocol only
         if s in board["tasks"]:
             lines.append(f"| {s} (paper, Isaac Lab) | " + " | ".join(f"{v[t]:.3f}" for t in tasks) + " |")
     lines += ["", "| strategy / connector type | success |", "|---|---|"]
     lines += [f"| {k} | {v:.3f} |" for k, v in board["connector_types"].items()]
-    settings = board.get("settings", {})
     lines += [
         "",
         f"{board['trials']} trials ({settings.get('trials', '?')} per operation and strategy), perturbation "
         f"{settings.get('perturbation', 0) * 1000:g} mm, seeds from {settings.get('seed', '?')}; "
-        f"{board['wall_time'] / 60:.1f} min of trial time. The paper's rows come from a different simulator; "
-        "[low, high] is the 95 % Wilson interval of independent trials.",
+        f"{board['wall_time'] / 60:.1f} min of trial time. "
+        + ("The paper's rows come from a different simulator; " if paper else f"Protocol {protocol_name}; ")
+        + "[low, high] is the 95 % Wilson interval of independent trials.",
     ]
     n_faults, where = _faults(board.get("sim_faults", {}))
     if n_faults:
@@ -250,10 +253,12 @@ def plot(board: dict[str, Any], path: Path) -> None:
     fig, ax = plt.subplots(figsize=(8, 4))
     width = 0.8 / max(1, len(strategies))
     x = np.arange(len(tasks))
+    # the paper's Table 4 anchors its own protocol only
+    paper = (board.get("settings", {}).get("protocol") or {}).get("name", "paper") == "paper"
     for i, s in enumerate(strategies):
         ours = [board["tasks"][s].get(t, 0.0) for t in tasks]
         bars = ax.bar(x + i * width, ours, width, label=f"{s} (ours)")
-        if s in PAPER_TABLE4:
+        if paper and s in PAPER_TABLE4:
             ax.scatter(
                 x + i * width,
                 [PAPER_TABLE4[s][t] for t in tasks],
@@ -269,7 +274,10 @@ def plot(board: dict[str, Any], path: Path) -> None:
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("success rate (mean over operations)")
     ax.set_title(
-        "Connection strategies (black ticks: the paper's Table 4, a different simulator)", fontsize=9
+        "Connection strategies (black ticks: the paper's Table 4, a different simulator)"
+        if paper
+        else f"Connection strategies, protocol {board['settings']['protocol']['name']}",
+        fontsize=9,
     )
     ax.legend(fontsize=7, ncols=2)
     fig.tight_layout()
