@@ -109,7 +109,6 @@ class _Flight:
         self.fault = str(exc)[:2000] or "StrategyError"
         if self.strategy is None and reset_seed is not None:  # failed before the episode began
             self.env.reset(seed=reset_seed)
-        self.steps = self.steps if self.key.operation == ASSEMBLY else int(self.env.unwrapped._op_steps)
         self._end()
 
     def _end(self) -> None:

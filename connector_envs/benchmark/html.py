@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from ..registry import TITLES
-from .report import PAPER_TABLE4
+from .report import PAPER_TABLE4, _faults, beside_table4
 
 STYLE = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 72em; color: #222; }
@@ -77,7 +77,7 @@ def _board_body(board: dict[str, Any], table_id: str = "tasks") -> str:
         cells = "".join(_cell(rates.get(t), cis.get(t)) for t in tasks)
         rows.append(f"<tr><td>{e(strategy)}</td>{cells}</tr>")
     protocol = settings.get("protocol") or {}
-    if protocol.get("name", "paper") == "paper":  # the paper's Table 4 anchors its own protocol only
+    if beside_table4(board):
         for strategy, rates in PAPER_TABLE4.items():
             if strategy in board["tasks"]:
                 cells = "".join(_cell(rates.get(t)) for t in tasks)
@@ -102,13 +102,13 @@ def _board_body(board: dict[str, Any], table_id: str = "tasks") -> str:
             + "".join(f"<th>{e(s)}</th>" for s in strategies)
             + f"</tr></thead><tbody>{''.join(body)}</tbody></table></details>"
         )
-    faults = sum(n for v in board.get("sim_faults", {}).values() for n in v.values())
+    faults, _ = _faults(board.get("sim_faults", {}))
     per_op = settings.get("trials", "?")
     bound = settings.get("perturbation", 0.003) * 1000
     name = f"protocol {e(protocol['name'])} ({e(protocol.get('sha', ''))}), " if protocol.get("name") else ""
     anchor = (
         " The paper's rows (italic) come from a different simulator (Isaac Lab): an anchor, not a target."
-        if protocol.get("name", "paper") == "paper"
+        if beside_table4(board)
         else ""
     )
     return f"""<p>{board["trials"]} trials ({per_op} per operation and strategy), {name}hidden offset bound {bound:g} mm,
@@ -135,7 +135,7 @@ def _assembly_body(board: dict[str, Any], table_id: str) -> str:
             f'<td data-value="{r["seconds"]:.3f}">{r["seconds"]:.0f}</td>'
             f'<td data-value="{r["trials"]}">{r["trials"]}</td></tr>'
         )
-    faults = sum(n for v in board.get("sim_faults", {}).values() for n in v.values())
+    faults, _ = _faults(board.get("sim_faults", {}))
     per_task = settings.get("trials", "?")
     return f"""<p>{board["trials"]} trials ({per_task} per task and strategy): each task's whole assembly as one
 episode, every operation in the graph's order with a hidden offset of its own, the parts fastened before

@@ -99,6 +99,16 @@ def aggregate(records: list[TrialRecord]) -> dict[str, Any]:
     }
 
 
+def protocol_name(board: dict[str, Any]) -> str:
+    """The name of the protocol a board ran under (a board made before protocols had names: the paper's)."""
+    return str((board.get("settings", {}).get("protocol") or {}).get("name", "paper"))
+
+
+def beside_table4(board: dict[str, Any]) -> bool:
+    """Whether the paper's Table 4 stands beside this board: it anchors the paper's protocol only."""
+    return protocol_name(board) == "paper"
+
+
 def markdown(board: dict[str, Any]) -> str:
     tasks = [t for t in TASKS if any(t in v for v in board["tasks"].values())]
     lines = ["| strategy | " + " | ".join(TITLES[t] for t in tasks) + " |", "|---|" + "---|" * len(tasks)]
@@ -112,9 +122,8 @@ def markdown(board: dict[str, Any]) -> str:
         ]
         lines.append(f"| {s} (connector-envs, MuJoCo) | " + " | ".join(cells) + " |")
     settings = board.get("settings", {})
-    protocol_name = (settings.get("protocol") or {}).get("name", "paper")
-    paper = protocol_name == "paper"
-    for s, v in PAPER_TABLE4.items() if paper else ():  # Table 4 anchors the paper's protocol only
+    paper = beside_table4(board)
+    for s, v in PAPER_TABLE4.items() if paper else ():
         if s in board["tasks"]:
             lines.append(f"| {s} (paper, Isaac Lab) | " + " | ".join(f"{v[t]:.3f}" for t in tasks) + " |")
     lines += ["", "| strategy / connector type | success |", "|---|---|"]
@@ -124,7 +133,11 @@ def markdown(board: dict[str, Any]) -> str:
         f"{board['trials']} trials ({settings.get('trials', '?')} per operation and strategy), perturbation "
         f"{settings.get('perturbation', 0) * 1000:g} mm, seeds from {settings.get('seed', '?')}; "
         f"{board['wall_time'] / 60:.1f} min of trial time. "
-        + ("The paper's rows come from a different simulator; " if paper else f"Protocol {protocol_name}; ")
+        + (
+            "The paper's rows come from a different simulator; "
+            if paper
+            else f"Protocol {protocol_name(board)}; "
+        )
         + "[low, high] is the 95 % Wilson interval of independent trials.",
     ]
     n_faults, where = _faults(board.get("sim_faults", {}))
@@ -253,8 +266,7 @@ def plot(board: dict[str, Any], path: Path) -> None:
     fig, ax = plt.subplots(figsize=(8, 4))
     width = 0.8 / max(1, len(strategies))
     x = np.arange(len(tasks))
-    # the paper's Table 4 anchors its own protocol only
-    paper = (board.get("settings", {}).get("protocol") or {}).get("name", "paper") == "paper"
+    paper = beside_table4(board)
     for i, s in enumerate(strategies):
         ours = [board["tasks"][s].get(t, 0.0) for t in tasks]
         bars = ax.bar(x + i * width, ours, width, label=f"{s} (ours)")
@@ -276,7 +288,7 @@ def plot(board: dict[str, Any], path: Path) -> None:
     ax.set_title(
         "Connection strategies (black ticks: the paper's Table 4, a different simulator)"
         if paper
-        else f"Connection strategies, protocol {board['settings']['protocol']['name']}",
+        else f"Connection strategies, protocol {protocol_name(board)}",
         fontsize=9,
     )
     ax.legend(fontsize=7, ncols=2)

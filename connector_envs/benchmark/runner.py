@@ -12,7 +12,7 @@ from typing import Any
 
 from ..env import AssemblyEnv
 from ..protocol import PAPER, Protocol
-from ..strategies import EachOperation, HideGroundTruth, run_episode
+from ..strategies import EachOperation, Episode, HideGroundTruth
 from ..strategies.isolated import (
     TRIAL_TIMEOUT,
     VALID_NAMES,
@@ -91,14 +91,17 @@ def run_trial(
     seed = strategy_seed(key.task, key.operation, key.seed, secret)
     t0 = time.perf_counter()
     reset_seed = env_seed(key.task, key.operation, key.seed, secret)
-    fault, steps = "", 0
+    fault = ""
     strategy: Any = None
+    episode: Episode | None = None
     try:
         if isolate:
             strategy = IsolatedStrategy(key.strategy, seed, deadline=time.monotonic() + trial_timeout)
         else:
             strategy = make_strategy(key.strategy, seed)
-        steps, _ = run_episode(env, EachOperation(strategy) if assembly else strategy, seed=reset_seed)
+        episode = Episode(env, EachOperation(strategy) if assembly else strategy, seed=reset_seed)
+        for _ in episode:
+            pass
     except StrategyError as exc:
         fault = str(exc)[:2000] or "StrategyError"
     except Exception as exc:  # in-process: the strategy's own exception
@@ -108,10 +111,9 @@ def run_trial(
     finally:
         if isinstance(strategy, IsolatedStrategy):
             strategy.close()
-    if fault:
-        if strategy is None:  # it failed before the episode began: the record is of this trial's start
-            env.reset(seed=reset_seed)
-        steps = int(env.unwrapped._op_steps)
+    if fault and strategy is None:  # it failed before the episode began: the record is of this trial's start
+        env.reset(seed=reset_seed)
+    steps = episode.steps if episode is not None else 0  # the steps taken, also when the strategy failed
     return trial_record(key, env.unwrapped, protocol, secret, steps, time.perf_counter() - t0, fault)
 
 

@@ -303,7 +303,7 @@ class StrategyProcess:
         :data:`TIMEOUT`), never past ``deadline``."""
         wait = min(TIMEOUT if wait is None else wait, deadline - time.monotonic())
         try:
-            if wait <= 0 or not (self.answered() or self._answered(wait)):
+            if wait <= 0 or not self._answered(wait):
                 self.close()
                 capped = deadline - time.monotonic() <= 0
                 raise StrategyError(
