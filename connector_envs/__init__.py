@@ -9,11 +9,18 @@ loaded), and forking and ending it costs the run less.
 from __future__ import annotations
 
 import importlib
+import os
+import sys
 from typing import TYPE_CHECKING, Any
 
 from gymnasium.envs.registration import register as _register
 
 from .registry import ENV_IDS, TASK_INFO, TASKS
+
+# A machine without a display renders offscreen through EGL unless told otherwise (image observations,
+# rgb_array): MuJoCo reads MUJOCO_GL when it is imported, so it is set here, before anything imports it.
+if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
 if TYPE_CHECKING:
     from .alignment import align, align_graph

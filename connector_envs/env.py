@@ -11,6 +11,7 @@ from __future__ import annotations
 import collections
 import os
 import sys
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, ClassVar, NamedTuple
@@ -20,6 +21,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from .cameras import CAMERAS, ImageSettings, ObservationCameras
 from .config import DISTANCE_WEIGHT, RENDER_MODES, EnvConfig
 from .contract import (
     ACTION_SCALE,
@@ -45,7 +47,7 @@ from .mechanics import (
     welded_groups,
 )
 from .model import LIP_BIT, PARKING, build_model, set_multiple_contact_points
-from .planning import OperationPlan, design_poses, plan_operation
+from .planning import OperationPlan, bounding_points, design_poses, plan_operation
 from .protocol import Protocol, get_protocol
 from .registry import TASKS
 from .rewards import reward_terms, zero_terms
@@ -119,6 +121,15 @@ class AssemblyEnv(gym.Env):
     linearly with time (a rate within ``force_drift`` N/s per axis), and ``latency``: each observation is
     the one of that many control steps before (at the start, the first).
 
+    ``obs_mode`` adds images (:mod:`connector_envs.cameras`): ``"rgb"`` / ``"rgbd"`` give a ``Dict`` of
+    ``"<camera>_rgb"`` (``Box(0, 255, (image_height, image_width, 3), uint8)``) and, for rgbd,
+    ``"<camera>_depth"`` (``Box(0, 5, (image_height, image_width, 1), float32)``, metres), for each of
+    ``cameras``: ``"wrist"``, on the gripper beside the held attachment, and ``"scene"``, in front of the
+    operation's believed target at a distance that grows with the task; ``"state+rgb"`` / ``"state+rgbd"``
+    add the vector above as ``"state"``. Images show the hole where it really is, as a real camera would:
+    an image observation is a different benchmark from the state one, whose protocol, leaderboard and
+    validity checks are the state vector's. ``env.state_space`` is the vector's space in every mode.
+
     ## Rewards
     ``-distance_weight * dist - rot_err - time_penalty + 5 * d(screw progress) + 2 on fastening + 10 on
     success``, where ``dist`` is the true distance (m) of the held attachment to its target and ``rot_err``
@@ -164,14 +175,17 @@ class AssemblyEnv(gym.Env):
     ``"track"``, the default, follows the gripper; ``camera_id=-1`` is MuJoCo's free camera),
     ``fixture`` (how a single-operation episode holds its fixed component: ``"static"``, bodies without
     joints, or ``"weld"``, free bodies on fixture welds as in the full task), ``force_bias`` (N),
-    ``torque_bias`` (N m), ``force_drift`` (N/s) and ``latency`` (control steps): the sensor model above.
+    ``torque_bias`` (N m), ``force_drift`` (N/s) and ``latency`` (control steps): the sensor model above;
+    ``obs_mode`` (``"state"``, the default, ``"rgb"``, ``"rgbd"``, ``"state+rgb"``, ``"state+rgbd"``),
+    ``cameras`` (of ``"wrist"``, ``"scene"``; default both), ``image_width``, ``image_height`` (pixels,
+    default 64): the image observations above.
 
     ``gym.make`` wraps the env in a ``TimeLimit`` of its own step budget (``env.max_episode_steps``: the
     operation's with ``operation=k``, the sum of all of them for the full task), so
     ``env.spec.max_episode_steps`` is right for the episode made.
 
     ## Version History
-    * v0: initial release.
+    * v0: initial release; ``obs_mode`` images added without changing the state observation or the physics.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 20}
@@ -203,6 +217,10 @@ class AssemblyEnv(gym.Env):
         torque_bias: float | None = None,
         force_drift: float | None = None,
         latency: int | None = None,
+        obs_mode: str = "state",
+        cameras: Sequence[str] = CAMERAS,
+        image_width: int = 64,
+        image_height: int = 64,
     ):
         if isinstance(task, str) and task not in TASKS and not Path(task).is_dir():
             raise ValueError(
@@ -245,6 +263,7 @@ class AssemblyEnv(gym.Env):
             **self._protocol.settings(),
         )
         self.config.check_operation(len(self._ops))
+        self.images = ImageSettings(obs_mode, tuple(cameras), image_width, image_height)
         display = has_display()
         if self.config.render_mode == "human" and not display:
             raise NoDisplayError(
@@ -297,7 +316,15 @@ class AssemblyEnv(gym.Env):
         ]
         self._mechanics = ConnectionMechanics(self.model, self.data, idx, self.gripper, self._ops)
         self.action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), dtype=np.float32)
-        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
+        self.state_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
+        self.observation_space = self.images.space(self.state_space)
+        self._cameras = (
+            ObservationCameras(
+                self.model, self.images, self.model.camera(self.gripper.wrist_camera).id, extent
+            )
+            if self.images.images
+            else None
+        )
         self.observation_structure = dict(OBSERVATION_STRUCTURE)
         self._noise_std = noise_std(cfg.sensor_noise)
         self._noise_rng = np.random.default_rng(0)
@@ -341,7 +368,7 @@ class AssemblyEnv(gym.Env):
         self._draw_sensor_errors(sensor_seed)
         self._elapsed = 0
         self._sensed.clear()
-        obs, info = self._sense(), self._info({})
+        obs, info = self._emit(self._sense()), self._info({})
         return obs, info
 
     def _draw_sensor_errors(self, sensor_seed: int) -> None:
@@ -434,6 +461,11 @@ class AssemblyEnv(gym.Env):
                 self._set_body(b, Pose(pose.R, pose.t + shift))
         self.gripper.place(data, flange_at)
         mujoco.mj_kinematics(model, data)
+        if self._cameras is not None:
+            flange = self.gripper.flange_pose(data).inverse()
+            held = [body_pose(data, idx.bodies[h]).apply(bounding_points(self.task, h)) for h in op.held]
+            points = flange.apply(np.concatenate(held))
+            self._cameras.aim(flange_at, self._believed_target, plan.diameter, points)
         for b in [*op.fixed, *others]:
             if b not in idx.static:
                 set_weld(model, data, idx.fixture[b])
@@ -476,7 +508,7 @@ class AssemblyEnv(gym.Env):
             raise RuntimeError("the simulation went unstable; call reset()")
         if self._fault:  # faulted at reset: the episode ends here, counted apart
             self._unstable = True
-            return np.zeros(OBS_SIZE, dtype=np.float32), 0.0, False, True, self._info(zero_terms())
+            return self._emit(None), 0.0, False, True, self._info(zero_terms())
         plan, cfg, mech = self._plan(self._k), self.config, self._mechanics
         self.gripper.command(self.data, np.clip(action, -1.0, 1.0) * ACTION_SCALE)
         warnings_before = int(self.data.warning.number.sum())
@@ -486,7 +518,7 @@ class AssemblyEnv(gym.Env):
         if fault:
             self._unstable, self._fault = True, fault
             info = self._info(zero_terms())
-            return np.zeros(OBS_SIZE, dtype=np.float32), 0.0, False, True, info
+            return self._emit(None), 0.0, False, True, info
         rot_err, trans_err = self._held_error(plan)  # welding below does not move anything
         fastened_now = mech.update(plan, rot_err, trans_err)
         done = mech.fastened(plan.op)
@@ -519,7 +551,7 @@ class AssemblyEnv(gym.Env):
             truncated = True
         self._elapsed += 1
         self._ended = terminated or truncated
-        return self._sense(), reward, terminated, truncated, info
+        return self._emit(self._sense()), reward, terminated, truncated, info
 
     # ---- observations and info -----------------------------------------------------------------------
     def _ground_truth(self, plan: OperationPlan) -> Pose:
@@ -560,6 +592,15 @@ class AssemblyEnv(gym.Env):
         if self.config.sensor_noise:
             obs = obs + self._noise_rng.normal(0.0, self._noise_std)
         return np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
+
+    def _emit(self, state: np.ndarray | None) -> Any:
+        """The observation of ``obs_mode`` from the state vector (None: a faulted step's, all zeros)."""
+        if state is None:
+            state = np.zeros(OBS_SIZE, dtype=np.float32)
+        if self._cameras is None:
+            return state
+        images = self._cameras.observe(self.data) if not self._unstable else self._cameras.blank()
+        return {"state": state, **images} if self.images.with_state else images
 
     def _info(self, terms: dict[str, float], errors: tuple[float, float] | None = None) -> dict[str, Any]:
         plan, states = self._plan(self._k), self._mechanics.states
@@ -693,6 +734,8 @@ class AssemblyEnv(gym.Env):
         return None
 
     def close(self):
+        if self._cameras is not None:
+            self._cameras.close()
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

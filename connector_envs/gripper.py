@@ -92,6 +92,8 @@ class FloatingGripper:
             parent = body
         flange = parent  # the yaw link is the flange
         flange.add_site(name=f"{self.prefix}/ft", size=[0.004, 0, 0], rgba=(0.2, 0.2, 0.2, 1), group=5)
+        # the wrist camera (obs_mode's "wrist"): aimed per operation by ObservationCameras.aim
+        flange.add_camera(name=self.wrist_camera, pos=[0.0, -0.05, 0.03], fovy=60.0)
         visual, k = spec.find_default("visual"), self.visual_scale
         for dx in (-1, 1):
             flange.add_geom(
@@ -99,14 +101,14 @@ class FloatingGripper:
                 type=mujoco.mjtGeom.mjGEOM_BOX,
                 pos=[dx * 0.012 * k, 0, 0.03 * k],
                 size=[0.003 * k, 0.008 * k, 0.02 * k],
-                rgba=(0.25, 0.25, 0.3, 0.5),
+                rgba=(0.22, 0.22, 0.26, 1.0),
             )
         flange.add_geom(
             default=visual,
             type=mujoco.mjtGeom.mjGEOM_CYLINDER,
             pos=[0, 0, 0.06 * k],
             size=[0.015 * k, 0.01 * k, 0],
-            rgba=(0.25, 0.25, 0.3, 0.5),
+            rgba=(0.22, 0.22, 0.26, 1.0),
         )
         spec.add_sensor(
             name=f"{self.prefix}/force",
@@ -121,6 +123,10 @@ class FloatingGripper:
             objname=f"{self.prefix}/ft",
         )
         return flange
+
+    @property
+    def wrist_camera(self) -> str:
+        return f"{self.prefix}/wrist"
 
     @property
     def flange_name(self) -> str:

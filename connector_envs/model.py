@@ -15,6 +15,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from .cameras import add_scene_camera
 from .geometry import Pose, chamfer, feature_frame, quat
 from .gripper import FloatingGripper
 from .spec import add_connector, add_environment, add_part, new_spec
@@ -213,6 +214,7 @@ def build_spec(
         mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODY,
         targetbody=gripper.flange_name,
     )
+    add_scene_camera(spec)
 
     parked = {}
     for i, pid in enumerate(task.graph.part_by_id):

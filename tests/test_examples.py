@@ -12,6 +12,7 @@ EXAMPLES = Path(__file__).parent.parent / "examples"
 RUNS = {
     "gymnasium_loop.py": ([], "steps (limit 400), success:"),
     "sb3_training.py": (["--steps", "512", "--episodes", "1"], "PPO after 512 steps: "),
+    "pixel_ppo.py": (["--steps", "256", "--episodes", "1"], "pixel PPO after 256 steps: "),
     # public seeds: a sealed run's offsets differ every run, and a blind push succeeds now and then
     "custom_strategy.py": (
         ["--trials", "1", "--public-seeds"],

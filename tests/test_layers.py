@@ -30,6 +30,7 @@ LAYERS: list[tuple[str, set[str]]] = [
             "config",
             "protocol",
             "faults",
+            "cameras",
             "env",
         },
     ),

@@ -128,7 +128,13 @@ def _space(entry: dict[str, Any]):  # -> gymnasium.spaces.Box
     """A Box from the readable fields SB3 writes beside a serialized space."""
     from gymnasium import spaces
 
-    if "Box" not in str(entry.get(":type:", "")):
+    kind = str(entry.get(":type:", ""))
+    if "Dict" in kind:  # obs_mode's images: a policy of another benchmark
+        raise UnsafePolicyFile(
+            "the policy observes a Dict (an obs_mode with images): the leaderboard's strategies see the "
+            "state vector only (obs_mode='state'); an image policy is evaluated apart (docs/env.md)"
+        )
+    if "Box" not in kind:
         raise UnsafePolicyFile(f"only Box spaces can be read without unpickling, got {entry.get(':type:')}")
     shape = tuple(int(n) for n in entry["_shape"])
     bounds = [
