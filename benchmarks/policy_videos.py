@@ -1,6 +1,7 @@
 """A GIF of the protocol's first trial (seed 10 000, the trial ``evaluate --video`` records) for every
-shipped policy, at the bound it was trained at, into docs/rl_videos/NAME.gif; prints whether each
-episode succeeded.
+shipped policy, at the bound it was trained at, into docs/rl_videos/NAME.gif: the operation's close
+camera (``scene``) every other step, with the wrist force beside it; prints whether each episode
+succeeded.
 
     MUJOCO_GL=egl python benchmarks/policy_videos.py
 """
@@ -31,7 +32,7 @@ def main() -> None:
             f"policy:{name}",
             FIRST_LEADERBOARD_SEED,
             ROOT / "docs" / "rl_videos" / f"{name}.gif",
-            every=3,
+            every=2,
             width=320,
             height=240,
             protocol=PAPER.with_settings(perturbation=card["perturbation"]),

@@ -158,7 +158,7 @@ class ObservationCameras:
         look = np.array([0.0, 0.0, -0.5 * gap])
         wrist = self.ids["wrist"]
         m.cam_pos[wrist], m.cam_quat[wrist] = eye, look_at(eye, look)
-        distance = float(np.clip(0.9 * self.extent, 0.08, 0.8))
+        distance = float(np.clip(0.9 * self.extent, 0.08, 0.25))
         look = believed_target + np.array([0.0, 0.0, 0.5 * gap])
         direction = np.array([0.5, -1.0, 0.55])
         eye = look + distance * direction / np.linalg.norm(direction)

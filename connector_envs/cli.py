@@ -752,7 +752,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evp.add_argument("--operation", type=int, required=True, help="operation number (from 0)")
     evp.add_argument(
-        "--video", action="store_true", help="also write video.gif of the protocol's first trial"
+        "--video",
+        action="store_true",
+        help="also write video.gif of the protocol's first trial: every step, close up, with the wrist force",
     )
     evp.add_argument(
         "--allow-mismatch",

@@ -318,13 +318,9 @@ class AssemblyEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), dtype=np.float32)
         self.state_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
         self.observation_space = self.images.space(self.state_space)
-        self._cameras = (
-            ObservationCameras(
-                self.model, self.images, self.model.camera(self.gripper.wrist_camera).id, extent
-            )
-            if self.images.images
-            else None
-        )
+        # aimed at every operation whatever obs_mode (render_mode may use them); they render only for images
+        wrist = self.model.camera(self.gripper.wrist_camera).id
+        self._cameras = ObservationCameras(self.model, self.images, wrist, extent)
         self.observation_structure = dict(OBSERVATION_STRUCTURE)
         self._noise_std = noise_std(cfg.sensor_noise)
         self._noise_rng = np.random.default_rng(0)
@@ -461,11 +457,9 @@ class AssemblyEnv(gym.Env):
                 self._set_body(b, Pose(pose.R, pose.t + shift))
         self.gripper.place(data, flange_at)
         mujoco.mj_kinematics(model, data)
-        if self._cameras is not None:
-            flange = self.gripper.flange_pose(data).inverse()
-            held = [body_pose(data, idx.bodies[h]).apply(bounding_points(self.task, h)) for h in op.held]
-            points = flange.apply(np.concatenate(held))
-            self._cameras.aim(flange_at, self._believed_target, plan.diameter, points)
+        flange = self.gripper.flange_pose(data).inverse()
+        held = [body_pose(data, idx.bodies[h]).apply(bounding_points(self.task, h)) for h in op.held]
+        self._cameras.aim(flange_at, self._believed_target, plan.diameter, flange.apply(np.concatenate(held)))
         for b in [*op.fixed, *others]:
             if b not in idx.static:
                 set_weld(model, data, idx.fixture[b])
@@ -597,7 +591,7 @@ class AssemblyEnv(gym.Env):
         """The observation of ``obs_mode`` from the state vector (None: a faulted step's, all zeros)."""
         if state is None:
             state = np.zeros(OBS_SIZE, dtype=np.float32)
-        if self._cameras is None:
+        if not self.images.images:
             return state
         images = self._cameras.observe(self.data) if not self._unstable else self._cameras.blank()
         return {"state": state, **images} if self.images.with_state else images
@@ -719,6 +713,8 @@ class AssemblyEnv(gym.Env):
         (``depth_array``), or None after updating the viewer window (``human``) or without a mode."""
         if self.render_mode in ("rgb_array", "depth_array"):
             if self._renderer is None:
+                vis = self.model.vis.global_  # the offscreen buffer must hold the image asked for
+                vis.offwidth, vis.offheight = max(vis.offwidth, self.width), max(vis.offheight, self.height)
                 self._renderer = mujoco.Renderer(self.model, self.height, self.width)
                 if self.render_mode == "depth_array":
                     self._renderer.enable_depth_rendering()
@@ -734,8 +730,7 @@ class AssemblyEnv(gym.Env):
         return None
 
     def close(self):
-        if self._cameras is not None:
-            self._cameras.close()
+        self._cameras.close()
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

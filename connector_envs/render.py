@@ -110,15 +110,20 @@ def record_episode(
     strategy: str,
     seed: int,
     path: Path,
-    every: int = 2,
+    every: int = 1,
     width: int = 480,
     height: int = 360,
     protocol: Protocol | None = None,
+    camera: str = "scene",
+    force_trace: bool = True,
 ) -> tuple[Path, bool]:
     """A GIF of the protocol's trial ``seed`` of ``strategy`` (any name the leaderboard takes) on one
-    operation: the same reset and strategy seeds as its trial record, run through ``HideGroundTruth``;
-    every ``every``-th control step is a frame, played at the control rate (under ``protocol``, the paper's
-    by default). Returns the path and whether the episode succeeded."""
+    operation, from its first step to its last: the same reset and strategy seeds as its trial record, run
+    through ``HideGroundTruth``; every ``every``-th control step is a frame, played at the control rate
+    (under ``protocol``, the paper's by default), the last one held for a second. ``camera``: a camera of
+    the model (``"scene"``, close to the operation; ``"gripper/wrist"``; ``"track"``, the far view).
+    ``force_trace`` draws the wrist's true force beside the picture (lateral and axial, N, up to the
+    frame's step). Returns the path and whether the episode succeeded."""
     from PIL import Image
 
     from .benchmark.seeds import env_seed
@@ -133,18 +138,57 @@ def record_episode(
         render_mode="rgb_array",
         width=width,
         height=height,
+        camera_name=camera,
     )
     episode = Episode(
         HideGroundTruth(env), make_strategy(strategy, seed), seed=env_seed(task, operation, seed)
     )
-    frames = [env.render()]
+    forces = [env.gripper.wrench(env.data)[:3]]
+    shots = [(env.render(), 0)]
     for step in episode:
+        forces.append(env.gripper.wrench(env.data)[:3])
         if episode.steps % every == 0 or step.done:
-            frames.append(env.render())
+            shots.append((env.render(), episode.steps))
     success = env.outcome().success
     env.close()
+    trace = np.array(forces)
+    frames = [
+        np.concatenate([image, force_panel(trace, k, height)], axis=1) if force_trace else image
+        for image, k in shots
+    ]
     images = [Image.fromarray(f) for f in frames]
     path.parent.mkdir(parents=True, exist_ok=True)
     duration = round(1000 * every / env.metadata["render_fps"])
-    images[0].save(path, save_all=True, append_images=images[1:], duration=duration, loop=0)
+    durations = [duration] * (len(images) - 1) + [max(1000, duration)]
+    images[0].save(path, save_all=True, append_images=images[1:], duration=durations, loop=0)
     return path, success
+
+
+def force_panel(forces: np.ndarray, upto: int, height: int) -> np.ndarray:
+    """An (height, ~0.8 height, 3) picture of the wrist force over the episode's steps: the lateral
+    magnitude and the axial (z) component, drawn up to step ``upto``, on axes fixed for the whole episode
+    (so a frame sequence does not rescale)."""
+    from PIL import Image, ImageDraw
+
+    w, h = int(0.8 * height), height
+    panel = Image.new("RGB", (w, h), (250, 250, 250))
+    draw = ImageDraw.Draw(panel)
+    lateral, axial = np.linalg.norm(forces[:, :2], axis=1), forces[:, 2]
+    top = max(float(np.abs(axial).max()), float(lateral.max()), 1.0)
+    left, right, y0, y1 = 8, w - 8, 24, h - 20
+    zero = (y0 + y1) / 2  # the axial force may push (+) or pull (-)
+
+    def y(value: float) -> float:
+        return zero - value / top * (y1 - y0) / 2
+
+    n = max(len(forces) - 1, 1)
+    draw.line([(left, zero), (right, zero)], fill=(190, 190, 190))
+    for values, colour in ((lateral, (31, 119, 180)), (axial, (214, 39, 40))):
+        pts = [(left + (right - left) * i / n, y(v)) for i, v in enumerate(values[: upto + 1])]
+        if len(pts) > 1:
+            draw.line(pts, fill=colour, width=2)
+    draw.text((left, 4), f"wrist force, +-{top:.0f} N", fill=(0, 0, 0))
+    draw.text((left, h - 16), "lateral", fill=(31, 119, 180))
+    draw.text((left + 56, h - 16), "axial", fill=(214, 39, 40))
+    draw.text((right - 64, h - 16), f"step {upto}", fill=(0, 0, 0))
+    return np.asarray(panel)

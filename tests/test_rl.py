@@ -153,7 +153,8 @@ def test_evaluate_checks_the_policy_against_the_env_and_names_its_folder(
     from PIL import Image
 
     with Image.open(out / "video.gif") as gif:
-        assert gif.n_frames >= record.steps // 2 and gif.size == (480, 360)
+        # the whole trial: the reset's frame and one a step; the picture and the force trace beside it
+        assert gif.n_frames == record.steps + 1 and gif.size == (480 + int(0.8 * 360), 360)
 
 
 def test_a_retrained_model_at_the_same_path_is_rerun(trained, tmp_path):
