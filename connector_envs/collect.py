@@ -6,9 +6,14 @@
 
 The strategy acts as under the leaderboard protocol (through
 :class:`~connector_envs.strategies.HideGroundTruth`), and the dataset holds what it saw and did:
-observations, actions, rewards, terminations, truncations and the numeric public infos. The ground truth
-of each episode (its reset seed, hidden offset and outcome) is kept apart, in ``ground_truth.jsonl``
-beside the dataset, so that a learner trained on the dataset cannot read it by accident. Episode ``k``
+observations, actions, rewards, terminations, truncations and the numeric public infos, with the
+outcome flags of the env's full info (``is_success`` on the step that ends a successful episode,
+``sim_unstable`` on a faulted one). Each
+episode's outcome, which a learner may read once the episode is over, is in its Minari episode metadata
+(``success``, ``fastened``, ``steps``, ``sim_fault``, the final ``translation_error`` / ``rotation_error``),
+the success rate in the dataset's metadata. The hidden offset of each episode is kept apart, in
+``ground_truth.jsonl`` beside the dataset (with the outcome again), so that a learner trained on the
+dataset cannot read it by accident. Episode ``k``
 resets with the trial seed of ``seed + k`` (:func:`~connector_envs.benchmark.seeds.env_seed`); seeds
 must lie below the leaderboard's 10 000.
 
@@ -44,11 +49,32 @@ def dataset_id(task: str, operation: int, strategy: str) -> str:
     return f"connector-envs/{task.replace('_', '-')}-op{operation}-{strategy}-v0"
 
 
+#: The outcome flags of the env's full info a dataset stores beside the public info: what a learner may
+#: read of an episode once it is over (a strategy under the protocol never sees them).
+OUTCOME_FLAGS = ("is_success", "sim_unstable")
+
+
 def _numeric(info: dict[str, Any]) -> dict[str, np.ndarray]:
     """The public info Minari can store (numbers; the operation's type and stage are in the metadata)."""
     return {
         k: np.asarray(v) for k, v in info.items() if isinstance(v, int | float) and not isinstance(v, bool)
     }
+
+
+class _KeepFullInfo(gym.Wrapper):
+    """Keeps the env's last full info (the recorder reads the outcome flags from it)."""
+
+    def reset(self, **kwargs: Any):
+        obs, self.info = self.env.reset(**kwargs)
+        return obs, self.info
+
+    def step(self, action: Any):
+        obs, reward, terminated, truncated, self.info = self.env.step(action)
+        return obs, reward, terminated, truncated, self.info
+
+
+def _flags(info: dict[str, Any]) -> dict[str, np.ndarray]:
+    return {k: np.asarray(bool(info[k])) for k in OUTCOME_FLAGS}
 
 
 @contextmanager
@@ -106,14 +132,15 @@ def collect(
     protocol = get_protocol(protocol)
     # as plain settings, so that the dataset's env spec (JSON) recreates the same env
     env = gym.make(TASK_INFO[task].env_id, operation=operation, **protocol.settings())
-    hidden = HideGroundTruth(env)
-    buffers, truth = [], []
+    full = _KeepFullInfo(env)
+    hidden = HideGroundTruth(full)
+    buffers, truth, outcomes = [], [], []
     for k in tqdm(range(episodes), desc=f"collect {strategy}", disable=not progress):
         reset_seed = env_seed(task, operation, seed + k)
         # float32 actions, as the dataset's action space stores them: the replay sends the same numbers
         episode = Episode(hidden, make_strategy(strategy, seed + k), seed=reset_seed, action_dtype=np.float32)
         observations, actions, rewards, terminations, truncations = [episode.obs], [], [], [], []
-        infos = {key: [value] for key, value in _numeric(episode.info).items()}
+        infos = {key: [value] for key, value in {**_flags(full.info), **_numeric(episode.info)}.items()}
         for step in episode:
             for store, value in (
                 (observations, step.obs),
@@ -123,7 +150,7 @@ def collect(
                 (truncations, step.truncated),
             ):
                 store.append(value)
-            for key, value in _numeric(step.info).items():
+            for key, value in {**_flags(full.info), **_numeric(step.info)}.items():
                 infos[key].append(value)
         buffers.append(
             EpisodeBuffer(
@@ -138,6 +165,16 @@ def collect(
             )
         )
         outcome = env.unwrapped.outcome()
+        outcomes.append(
+            {
+                "success": bool(outcome.success),
+                "fastened": bool(outcome.fastened),
+                "steps": len(actions),
+                "sim_fault": outcome.sim_fault,
+                "translation_error": float(outcome.translation_error),
+                "rotation_error": float(outcome.rotation_error),
+            }
+        )
         truth.append(
             {
                 "episode": k,
@@ -167,6 +204,14 @@ def collect(
                 f"{seed}. Ground truth per episode in {GROUND_TRUTH} beside the dataset."
             ),
             data_format="hdf5",
+        )
+        dataset.storage.update_episode_metadata(outcomes, range(episodes))
+        dataset.storage.update_metadata(
+            {
+                "success_rate": sum(o["success"] for o in outcomes) / episodes,
+                "protocol": protocol.name,
+                "protocol_sha": protocol.sha,
+            }
         )
     env.close()
     folder = Path(dataset.spec.data_path).parent

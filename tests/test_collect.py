@@ -37,10 +37,16 @@ def test_a_collected_dataset_loads_and_replays_to_the_same_outcome(tmp_path, mon
             np.testing.assert_array_equal(obs, recorded)
             assert r == pytest.approx(reward)
         assert terminated == bool(episode.terminations[-1]) and env.outcome().success == t["success"]
+        # the outcome inside the dataset: the episode's metadata and its last step's info
+        assert m["success"] == t["success"] and m["steps"] == t["steps"] and m["sim_fault"] == ""
+        assert bool(episode.infos["is_success"][-1]) == t["success"]
+        assert not np.any(episode.infos["is_success"][:-1]) and not np.any(episode.infos["sim_unstable"])
     assert sum(t["success"] for t in truth) >= 2  # positive control: Grid solves plane op 1 nearly always
     assert all(np.any(np.asarray(t["hidden_offset"]) != 0) for t in truth)
     # what a learner reads holds no ground truth: only the public numbers of the info
     assert set(episode.infos) == {
+        "is_success",
+        "sim_unstable",
         "operation",
         "step_budget",
         "screw_pitch",
@@ -50,6 +56,19 @@ def test_a_collected_dataset_loads_and_replays_to_the_same_outcome(tmp_path, mon
     }
     # the protocol's every setting, so that the spec recreates the env of the episodes whatever defaults become
     assert dataset.spec.env_spec.kwargs == {"task": "plane", "operation": 1, **PAPER.settings()}
+    assert dataset.storage.metadata["success_rate"] == pytest.approx(sum(t["success"] for t in truth) / 3)
+
+
+def test_a_failed_episode_says_so_inside_the_dataset(tmp_path, monkeypatch):
+    """Random Search nearly never solves a screw in its budget: its episode's metadata and infos say
+    failure (the positive control of the success above)."""
+    collect("shoe_shelf", 1, "random", 1, tmp_path, progress=False)
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path))
+    dataset = minari.load_dataset("connector-envs/shoe-shelf-op1-random-v0")
+    (m,) = dataset.storage.get_episode_metadata([0])
+    episode = next(dataset.iterate_episodes())
+    assert not m["success"] and not np.any(episode.infos["is_success"])
+    assert m["steps"] == len(episode.actions) and dataset.storage.metadata["success_rate"] == 0.0
 
 
 def test_collect_refuses_the_leaderboard_seeds_and_an_existing_dataset(tmp_path, capsys):
