@@ -171,3 +171,31 @@ def test_the_plots_legend_covers_no_bar_and_operations_name_what_they_join():
     page = _Cells()
     page.feed(html_page(board, FULL / "leaderboard.png"))
     assert page.tables["drill-3"][1].startswith("op 0: insert hand_left onto arm_left (MT)")  # LEGO op 0
+
+
+def test_the_site_shows_every_shipped_policy_beside_the_scripted_rows():
+    """Each shipped policy's row is its evaluation's records recounted (not typed), beside the scripted
+    strategies of the same trials; a policy evaluated on an older simulation version says so."""
+    from connector_envs.benchmark.html import html_site
+    from connector_envs.benchmark.records import load_records
+    from connector_envs.strategies.shipped import policy_card, shipped_policies
+
+    spec = importlib.util.spec_from_file_location("site_page", FULL.parent.parent / "benchmarks" / "site.py")
+    site = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(site)
+    view = site.policies_view()
+    assert [r["policy"] for r in view["policies"]] == list(shipped_policies())
+    for row in view["policies"]:
+        source = f"policy:{policy_card(row['policy'])['source']}"
+        records = load_records(FULL.parent.parent / row["evaluation"] / "trials.jsonl")
+        mine = [r for r in records if r.strategy == source]
+        assert len(mine) == row["trials"] and sum(r.success for r in mine) / len(mine) == row["success"]
+        hybrid = [r for r in records if r.strategy == "hybrid"]
+        assert {r.seed for r in hybrid} >= {r.seed for r in mine}  # the same trials, paired
+    older = {r["policy"] for r in view["policies"] if r["sim_version"] < r["current_sim_version"]}
+    assert "shoe-shelf-op1" in older and "plane-op9" not in older  # screws moved to version 3; MT did not
+    page = _Cells()
+    page.feed(html_site([("shipped policies", view, None)]))
+    rows = page.tables["tasks"][1:]
+    assert len(rows) == len(view["policies"]) and any("(older)" in r for r in rows)
+    assert rows[0].startswith("chair-op5-ppo Chair op 5: insert front_rail")

@@ -149,6 +149,40 @@ simulator fault (counted apart).</p>
 <tbody>{"".join(rows)}</tbody></table>"""
 
 
+def _policies_body(board: dict[str, Any], table_id: str) -> str:
+    """The shipped policies' view: a row per policy, its protocol evaluation beside the scripted
+    strategies on the same trials (``board["policies"]``, written by ``benchmarks/site.py``)."""
+    e = html.escape
+    scripted = board.get("scripted", [])
+    rows, stale = [], 0
+    for r in board["policies"]:
+        cells = "".join(_cell(*r["scripted"][s]) if s in r["scripted"] else _cell(None) for s in scripted)
+        old = r["sim_version"] < r["current_sim_version"]
+        stale += old
+        version = f"{r['sim_version']}" + (" (older)" if old else "")
+        rows.append(
+            f'<tr><td title="{e(r["description"])}">{e(r["policy"])}</td>'
+            f"<td>{e(TITLES.get(r['task'], r['task']))} {e(r['operation'])}</td>"
+            f'<td data-value="{r["perturbation"]:.6f}">{r["perturbation"] * 1000:g}</td>'
+            f'<td data-value="{r["trials"]}">{r["trials"]}</td>{_cell(r["success"], r["ci95"])}{cells}'
+            f'<td>{e(version)}</td><td title="{e(r["evaluation"])}" style="text-align:left">'
+            f"<small>{e(r['evaluation'].removeprefix('baselines/rl/'))}</small></td></tr>"
+        )
+    note = (
+        f" {stale} of them were evaluated on an older simulation version than this operation type's"
+        " current one (marked): their rates are of that simulation, not rerun."
+        if stale
+        else ""
+    )
+    head = "".join(f"<th>{e(s)}</th>" for s in scripted)
+    return f"""<p>Every shipped policy (<code>policy:NAME</code>), evaluated under the protocol on the
+leaderboard's seeds at the hidden offset bound it was trained at, beside the scripted strategies on the same
+trials (paired seeds), with 95 % Wilson intervals; hover a policy for what it is.{note}</p>
+<table id="{table_id}" class="sortable"><thead><tr><th>policy</th><th>operation</th><th>bound (mm)</th>
+<th>trials</th><th>policy</th>{head}<th>simulation version</th><th>records (baselines/rl/)</th></tr></thead>
+<tbody>{"".join(rows)}</tbody></table>"""
+
+
 def _image(plot_png: Path | None, alt: str) -> str:
     if plot_png is None or not plot_png.is_file():
         return ""
@@ -218,11 +252,8 @@ def html_site(
     sections = []
     for i, (name, board, plot) in enumerate(views):
         table_id = "tasks" if i == 0 else f"tasks-{i}"
-        body = (
-            _assembly_body(board, table_id)
-            if board.get("track") == "assembly"
-            else _board_body(board, table_id)
-        )
+        bodies = {"assembly": _assembly_body, "policies": _policies_body}
+        body = bodies.get(board.get("track", ""), _board_body)(board, table_id)
         image = _image(plot, f"{name}: success per task and strategy")
         sections.append(
             f'<section class="view" data-view="{e(name)}"><h2>{e(name)}</h2>{body}{image}</section>'
