@@ -61,7 +61,16 @@ def test_a_single_operations_time_limit_is_its_own_budget():
     env = gym.make("Connector/ShoeShelf-v0", operation=0, insertion_budget=50)
     assert env.spec.max_episode_steps == 50  # a changed budget is the limit too
     env = gym.make("Connector/ShoeShelf-v0", operation=0, max_episode_steps=20)
-    assert env.spec.max_episode_steps == 20  # make's own argument still wins
+    assert env.spec.max_episode_steps == 20  # make's own argument still wins when it is shorter
+    # A longer one cannot lengthen the episode (Gymnasium's make hides it from the env, so the env cannot
+    # refuse it): the env truncates at its own budget and says so in the info, as docs/env.md tells.
+    env = gym.make("Connector/ShoeShelf-v0", operation=0, insertion_budget=30, max_episode_steps=100)
+    env.reset(seed=0)
+    for steps in range(1, 101):
+        *_, truncated, info = env.step(np.zeros(6, np.float32))
+        if truncated:
+            break
+    assert steps == 30 == info["step_budget"]
 
 
 def test_depth_array_and_cameras_like_gymnasiums_mujoco_envs():
