@@ -159,3 +159,23 @@ def test_an_image_policy_is_not_a_leaderboard_strategy(tmp_path):
     with pytest.raises(UnsafePolicyFile, match="obs_mode='state'"):
         TrainedPolicy(tmp_path / "state+rgb" / "model.zip")
     TrainedPolicy(tmp_path / "state" / "model.zip")
+
+
+def test_record_video_writes_the_whole_episode(tmp_path):
+    """Gymnasium's RecordVideo (the video extra) records an episode to MP4, a frame for the reset and one
+    per step."""
+    pytest.importorskip("moviepy")
+    import imageio.v3 as iio
+
+    env = AssemblyEnv("lego_figure", operation=0, render_mode="rgb_array", width=128, height=96)
+    env = gym.wrappers.RecordVideo(env, str(tmp_path), episode_trigger=lambda k: True, disable_logger=True)
+    env.reset(seed=0)
+    for steps in range(1, 13):
+        *_, terminated, truncated, _ = env.step(DOWN)
+        if terminated or truncated:
+            break
+    env.close()
+    (video,) = tmp_path.glob("*.mp4")
+    frames = iio.imread(video)
+    assert frames.shape[0] == steps + 1 and frames.shape[1:3] == (96, 128)
+    assert frames.std() > 5  # a scene, not a blank frame
