@@ -269,7 +269,7 @@ class AssemblyEnv(gym.Env):
             raise NoDisplayError(
                 "render_mode='human' opens MuJoCo's viewer window, and this machine has no display "
                 "(neither DISPLAY nor WAYLAND_DISPLAY is set). Use render_mode='rgb_array' (with "
-                "gymnasium.wrappers.RecordVideo for a video), `connector-envs export` for a scene to open "
+                "gymnasium.wrappers.RecordVideo for a video: the video extra), `connector-envs export` for a scene to open "
                 "elsewhere, or run under a virtual display (xvfb-run)."
             )
         cfg = self.config

@@ -168,14 +168,15 @@ def test_record_video_writes_the_whole_episode(tmp_path):
     import imageio.v3 as iio
 
     env = AssemblyEnv("lego_figure", operation=0, render_mode="rgb_array", width=128, height=96)
-    env = gym.wrappers.RecordVideo(env, str(tmp_path), episode_trigger=lambda k: True, disable_logger=True)
+    folder = tmp_path / "videos"
+    env = gym.wrappers.RecordVideo(env, str(folder), episode_trigger=lambda k: True, disable_logger=True)
     env.reset(seed=0)
-    for steps in range(1, 13):
+    steps, done = 0, False
+    while not done and steps < 12:
         *_, terminated, truncated, _ = env.step(DOWN)
-        if terminated or truncated:
-            break
+        steps, done = steps + 1, terminated or truncated
     env.close()
-    (video,) = tmp_path.glob("*.mp4")
+    (video,) = folder.glob("*.mp4")
     frames = iio.imread(video)
     assert frames.shape[0] == steps + 1 and frames.shape[1:3] == (96, 128)
     assert frames.std() > 5  # a scene, not a blank frame

@@ -66,10 +66,10 @@ def test_a_single_operations_time_limit_is_its_own_budget():
     # refuse it): the env truncates at its own budget and says so in the info, as docs/env.md tells.
     env = gym.make("Connector/ShoeShelf-v0", operation=0, insertion_budget=30, max_episode_steps=100)
     env.reset(seed=0)
-    for steps in range(1, 101):
+    steps, truncated = 0, False
+    while not truncated and steps < 100:
         *_, truncated, info = env.step(np.zeros(6, np.float32))
-        if truncated:
-            break
+        steps += 1
     assert steps == 30 == info["step_budget"]
 
 
