@@ -143,13 +143,19 @@ def test_the_site_switches_views_in_a_real_browser(tmp_path):
     paper = json.loads((FULL / "leaderboard.json").read_text())
     other = {**paper, "settings": {**paper["settings"], "protocol": {"name": "production", "sha": "x"}}}
     page = tmp_path / "site.html"
-    page.write_text(html_site([("paper", paper, None), ("production", other, None)]))
+    site_spec = importlib.util.spec_from_file_location(
+        "site_page", FULL.parent.parent / "benchmarks" / "site.py"
+    )
+    site = importlib.util.module_from_spec(site_spec)
+    site_spec.loader.exec_module(site)
+    views = [("paper", paper, None), ("production", other, None), ("policies", site.policies_view(), None)]
+    page.write_text(html_site(views))
     spec = importlib.util.spec_from_file_location(
         "html_check", FULL.parent.parent / "benchmarks" / "html_check.py"
     )
     html_check = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(html_check)
-    for view in ("paper", "production"):
+    for view in ("paper", "production", "policies"):
         dom = html_check.chromium(
             "--virtual-time-budget=3000", "--dump-dom", page.resolve().as_uri() + f"#view-selftest={view}"
         ).stdout
