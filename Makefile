@@ -13,7 +13,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,assets,dev,ray,dm,data,video]"
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,assets,dev,ray,dm,data,video,arm]"
 	@touch $(STAMP)
 
 # The main job: a quick leaderboard (5 trials per operation, all tasks and strategies, ~7 min on 2 cores),

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 from gymnasium.envs.registration import register as _register
 
-from .registry import ENV_IDS, TASK_INFO, TASKS
+from .registry import ENV_IDS, PANDA_ENV_IDS, TASK_INFO, TASKS
 
 # A machine without a display renders offscreen through EGL unless told otherwise (image observations,
 # rgb_array): MuJoCo reads MUJOCO_GL when it is imported, so it is set here, before anything imports it.
@@ -68,3 +68,7 @@ def __dir__() -> list[str]:
 # ``operation=k``, the sum of the operations' for the full task), so none is registered here.
 for _info in TASK_INFO.values():
     _register(id=_info.env_id, entry_point="connector_envs.env:make_registered", kwargs={"task": _info.name})
+for _id, _task in PANDA_ENV_IDS.items():
+    _register(
+        id=_id, entry_point="connector_envs.env:make_registered", kwargs={"task": _task, "robot": "panda"}
+    )

@@ -138,10 +138,12 @@ class ObservationCameras:
         believed_target: np.ndarray,
         diameter: float,
         held_points: np.ndarray,
+        tip: np.ndarray | None = None,
     ) -> None:
         """Aim both cameras at an operation that starts with the flange (the held attachment, world-aligned)
         at ``flange_position`` above ``believed_target``; ``diameter``: the held attachment's (m, 0 unknown);
-        ``held_points``: points bounding the held component, in the flange's frame.
+        ``held_points``: points bounding the held component, in the flange's frame; ``tip``: where that
+        frame's origin (the held attachment) lies in the wrist camera's body (an arm's spindle), default 0.
 
         The wrist camera rides on the flange beside the held attachment, on the side where the held
         component reaches out least (a board held by its edge would hide everything from the other side),
@@ -157,7 +159,8 @@ class ObservationCameras:
         eye = sides[side] * distance + np.array([0.0, 0.0, 0.5 * reach])
         look = np.array([0.0, 0.0, -0.5 * gap])
         wrist = self.ids["wrist"]
-        m.cam_pos[wrist], m.cam_quat[wrist] = eye, look_at(eye, look)
+        origin = np.zeros(3) if tip is None else np.asarray(tip, float)
+        m.cam_pos[wrist], m.cam_quat[wrist] = eye + origin, look_at(eye, look)
         distance = float(np.clip(0.9 * self.extent, 0.08, 0.25))
         look = believed_target + np.array([0.0, 0.0, 0.5 * gap])
         direction = np.array([0.5, -1.0, 0.55])

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from .arm import PandaArm
 from .cameras import CAMERAS, ImageSettings, ObservationCameras
 from .config import DISTANCE_WEIGHT, RENDER_MODES, EnvConfig
 from .contract import (
@@ -53,6 +54,8 @@ from .registry import TASKS
 from .rewards import reward_terms, zero_terms
 from .task import Task, load_task
 
+#: The embodiments: the floating gripper (the default, the leaderboard's) and the Franka Panda arm.
+ROBOTS = ("floating", "panda")
 #: Contact classes while an operation runs: fixed bodies collide only with held ones, held ones with
 #: fixed ones and the table; parked bodies with nothing.
 FIXED_BITS, HELD_BITS, PARKED_BITS, TABLE_BITS = (1, 2), (2, 1), (0, 0), (0, 2)
@@ -221,6 +224,7 @@ class AssemblyEnv(gym.Env):
         cameras: Sequence[str] = CAMERAS,
         image_width: int = 64,
         image_height: int = 64,
+        robot: str = "floating",
     ):
         if isinstance(task, str) and task not in TASKS and not Path(task).is_dir():
             raise ValueError(
@@ -283,8 +287,14 @@ class AssemblyEnv(gym.Env):
 
         heaviest = max(p.inertial.mass for p in self.task.parts.values())
         extent = float(np.ptp(np.array([p.pose.t for p in self.task.parts.values()]), axis=0).max())
-        self.gripper = FloatingGripper(
-            GripperConfig(), held_mass=heaviest, visual_scale=float(np.clip(extent / 0.4, 0.1, 1.0))
+        if robot not in ROBOTS:
+            raise ValueError(f"robot must be one of {', '.join(ROBOTS)}; got {robot!r}")
+        self.robot = robot
+        scale = float(np.clip(extent / 0.4, 0.1, 1.0))
+        self.gripper: FloatingGripper | PandaArm = (
+            FloatingGripper(GripperConfig(), held_mass=heaviest, visual_scale=scale)
+            if robot == "floating"
+            else PandaArm(held_mass=heaviest, visual_scale=scale)
         )
         # A single-operation episode simulates only what the operation touches, its fixed component static
         # unless asked otherwise (see build_model).
@@ -455,11 +465,14 @@ class AssemblyEnv(gym.Env):
             for b in group:
                 pose = W.compose(design[b]) if fresh else actual[b]
                 self._set_body(b, Pose(pose.R, pose.t + shift))
-        self.gripper.place(data, flange_at)
         mujoco.mj_kinematics(model, data)
-        flange = self.gripper.flange_pose(data).inverse()
-        held = [body_pose(data, idx.bodies[h]).apply(bounding_points(self.task, h)) for h in op.held]
-        self._cameras.aim(flange_at, self._believed_target, plan.diameter, flange.apply(np.concatenate(held)))
+        held = np.concatenate(
+            [body_pose(data, idx.bodies[h]).apply(bounding_points(self.task, h)) for h in op.held]
+        )
+        self.gripper.place(data, flange_at, reach=float(np.max(held[:, 2] - flange_at[2])))
+        mujoco.mj_kinematics(model, data)
+        points = self.gripper.flange_pose(data).inverse().apply(held)
+        self._cameras.aim(flange_at, self._believed_target, plan.diameter, points, self.gripper.tip)
         for b in [*op.fixed, *others]:
             if b not in idx.static:
                 set_weld(model, data, idx.fixture[b])

@@ -53,6 +53,7 @@ class FloatingGripper:
         self.config = config or GripperConfig()
         self.held_mass = held_mass  # for the servo damping: the heaviest thing it carries
         self.visual_scale = visual_scale  # fingers drawn to the size of the parts
+        self.tip = np.zeros(3)  # the flange point (the held attachment) in the flange body's frame
         self._ids: dict[str, np.ndarray] | None = None
 
     # ---- model building ----------------------------------------------------------------------------
@@ -145,8 +146,9 @@ class FloatingGripper:
         c = self.config
         self._lag = np.array([c.lag_translation] * 3 + [c.lag_tilt] * 2 + [c.lag_yaw])
 
-    def place(self, data: mujoco.MjData, position: np.ndarray, yaw: float = 0.0) -> None:
-        """Put the flange at ``position`` with the tool axis vertical; targets follow."""
+    def place(self, data: mujoco.MjData, position: np.ndarray, yaw: float = 0.0, reach: float = 0.0) -> None:
+        """Put the flange at ``position`` with the tool axis vertical; targets follow. (``reach``, how far
+        the held component reaches up from the held point, matters to an arm's hand, not here.)"""
         q = np.concatenate([position, [0.0, 0.0, yaw]])
         data.qpos[self._qadr] = q
         data.qvel[self._dadr] = 0.0

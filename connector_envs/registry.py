@@ -40,6 +40,8 @@ TASKS: tuple[str, ...] = tuple(TASK_INFO)
 TITLES: dict[str, str] = {t.name: t.title for t in TASK_INFO.values()}
 #: Gymnasium id -> task name.
 ENV_IDS: dict[str, str] = {t.env_id: t.name for t in TASK_INFO.values()}
+#: Gymnasium id -> task name of the Franka Panda embodiment (``robot="panda"``; the ``arm`` extra).
+PANDA_ENV_IDS: dict[str, str] = {t.env_id.replace("-v0", "-Panda-v0"): t.name for t in TASK_INFO.values()}
 
 
 def operation_budget(

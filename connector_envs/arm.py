@@ -1,0 +1,402 @@
+"""A Franka Panda arm under task-space impedance control: the second embodiment beside the floating
+gripper (:class:`~connector_envs.gripper.FloatingGripper`), behind the same interface (:meth:`build`,
+:meth:`bind`, :meth:`place`, :meth:`shift`, :meth:`command`, :meth:`flange_pose`, :meth:`wrench`,
+:meth:`velocity`), so every strategy, policy and the 6-D action run unchanged.
+
+**Model.** The Panda of gymnasium-robotics 1.4.2 (``envs/assets/kitchen_franka/franka_assets``: MIT,
+adapted from Vikash Kumar's Apache-licensed franka model), from the installed ``arm`` extra: nothing
+downloads. Chosen over robosuite 1.5.2's because that one's inertias are placeholders (0.2 / 0.1 / 0.05
+kg m^2 on every link) and robosuite cannot be installed beside numpy 2 (its mink pin needs numpy < 2);
+this one has per-link masses (1.0-3.0 kg) with inertias MuJoCo computes from the collision meshes. Its
+joint limits are Franka's published ones; its joint damping (100 / 10 N m s/rad, tuned for its position
+servos) is replaced by 1 N m s/rad and an armature of 0.1 kg m^2, and its finger joints are removed (the
+hand holds the part through the grasp weld, as the floating gripper does).
+
+**Tool.** A powered spindle on the hand (a hinge about the tool axis, a position servo): the action's yaw
+turns the spindle, which is how a real arm drives screws (the Panda's last joint turns 5.8 rad, a screw
+needs ten turns and more); x, y, z, roll and pitch move the arm.
+
+**Control.** Task-space impedance at the tool centre point (the held attachment: the floating gripper's
+flange point): ``tau = J^T (K e - D v)`` with ``K`` 4 000 N/m (the floating gripper's) and 1 000 N m/rad
+(:class:`ArmConfig` says why), ``D`` critically damped for the arm's task-space inertia, each direction's force bounded as
+the floating gripper's (30 N, 5 N m), targets clamped near the actual pose (the same bounded push), arm
+links gravity compensated, joint limits and Franka's joint torque limits (87 / 12 N m) enforced by MuJoCo,
+and a weak joint-space posture. It runs inside MuJoCo's step: six fixed tendons whose joint coefficients
+are the rows of the Jacobian at the tool centre point, each driven by a force-limited position actuator,
+so ``tau = J^T f`` is evaluated at every substep; the Jacobian and the damping are refreshed once per
+control step (:meth:`command`), where a Python controller at every substep would cost 10-25x the step.
+
+**Mount.** The arm's base stands, for every operation, where the tool centre point is at the arm's
+nominal posture (hand pointing down, 0.5 m in front of and level with the shoulder): a cell that presents
+each operation to the robot, as the env already presents each one's fixed component on the table. So
+every operation is reachable inside the joint limits by construction (tested for all 53). The arm's own
+links collide with nothing (a first slice: the scene's parts may pass through a link).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .geometry import Pose, rotation_vector
+
+#: The arm's seven joints, and their torque limits (N m, Franka's published constants).
+ARM_JOINTS = tuple(f"robot:panda0_joint{i}" for i in range(1, 8))
+TORQUE_LIMITS = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
+#: Where the nominal posture puts the hand's grasp point, in the base frame (m): in front of the shoulder.
+NOMINAL_GRASP = np.array([0.5, 0.0, 0.333])
+
+
+class MissingArmModel(ImportError):
+    """The Panda's model files come with the ``arm`` extra (gymnasium-robotics)."""
+
+
+def franka_folder() -> Path:
+    """The installed Panda model's folder (gymnasium-robotics' kitchen_franka assets).
+
+    Raises:
+        MissingArmModel: gymnasium-robotics is not installed.
+    """
+    spec = importlib.util.find_spec("gymnasium_robotics")
+    if spec is None or not spec.submodule_search_locations:
+        raise MissingArmModel(
+            "robot='panda' needs the Panda model of gymnasium-robotics: pip install -e '.[arm]' "
+            "(make installs it)"
+        )
+    return Path(spec.submodule_search_locations[0]) / "envs" / "assets" / "kitchen_franka" / "franka_assets"
+
+
+def franka_spec() -> mujoco.MjSpec:
+    """The Panda arm and hand as a spec of their own (base body ``panda0_link0``), finger joints removed,
+    joint damping and armature set, collisions off, every body gravity compensated."""
+    root = franka_folder()
+    xml = (
+        f'<mujoco model="panda"><include file="{root / "assets.xml"}"/>'
+        f'<worldbody><include file="{root / "chain.xml"}"/></worldbody></mujoco>'
+    )
+    spec = mujoco.MjSpec.from_string(xml)
+    spec.nuser_actuator = -1  # its position servos' user data is not used (and would clash on attach)
+    for mesh in spec.meshes:  # the include resolves them beside assets.xml; they live under meshes/
+        mesh.file = str(root / "meshes" / Path(mesh.file).relative_to(root))
+    for joint in list(spec.joints):
+        if "finger" in joint.name:
+            spec.delete(joint)
+    for name, limit in zip(ARM_JOINTS, TORQUE_LIMITS, strict=True):
+        joint = spec.joint(name)
+        joint.damping, joint.armature = [1.0, 0.0, 0.0], 0.1
+        joint.actfrclimited, joint.actfrcrange = True, [-limit, limit]
+    for geom in spec.geoms:
+        geom.contype = geom.conaffinity = 0
+    for body in spec.bodies:
+        if body.name != "world":
+            body.gravcomp = 1.0
+    return spec
+
+
+@cache
+def nominal_posture() -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles with the hand pointing straight down and its grasp point at :data:`NOMINAL_GRASP`
+    (solved once by damped least squares from a mid-range seed), and link 7's rotation there (base frame)."""
+    model = franka_spec().compile()
+    data = mujoco.MjData(model)
+    lo, hi = model.jnt_range[:7, 0], model.jnt_range[:7, 1]
+    q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.0])
+    link7, grasp = model.body("panda0_link7").id, model.site("end_effector").id
+    down = np.array([0.0, 0.0, -1.0])
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    for _ in range(500):
+        data.qpos[:7] = q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        z = data.xmat[link7].reshape(3, 3)[:, 2]
+        err = np.concatenate([NOMINAL_GRASP - data.site_xpos[grasp], np.cross(z, down)])
+        if np.linalg.norm(err) < 1e-9:
+            break
+        mujoco.mj_jacSite(model, data, jacp, jacr, grasp)
+        J = np.vstack([jacp[:, :7], jacr[:, :7]])
+        q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err), lo, hi)
+    return q, data.xmat[link7].reshape(3, 3).copy()
+
+
+@dataclass(frozen=True)
+class ArmConfig:
+    """Impedance gains and limits (SI units), the floating gripper's where they mean the same."""
+
+    kp_translation: float = 4000.0  # N/m at the tool centre point
+    #: N m / rad: stiffer than the floating gripper's 300, which holds the part at the attachment; the hand holds it
+    #: up to 0.6 m above (a shelf board), where 300 left 0.7 mrad of tilt at seating, 0.2 mm at its centre
+    kp_rotation: float = 1000.0
+    damping_ratio: float = 1.0
+    force_limit: float = 30.0  # N per task-space axis
+    torque_limit: float = 5.0  # N m per task-space axis
+    lag_translation: float = 0.004  # m: how far a target may lead the actual pose
+    lag_tilt: float = 0.08  # rad
+    lag_yaw: float = 0.5  # rad, the spindle
+    spindle_kp: float = 300.0  # N m / rad
+    spindle_torque: float = 5.0  # N m
+    posture_kp: float = 5.0  # N m / rad per joint, towards the nominal posture
+    posture_kv: float = 1.0  # N m s / rad
+
+
+class PandaArm:
+    """Builds the Panda (with its spindle) into a spec and drives it in a compiled model."""
+
+    prefix = "panda"
+    name = "panda"
+
+    def __init__(self, config: ArmConfig | None = None, held_mass: float = 1.0, visual_scale: float = 1.0):
+        self.config = config or ArmConfig()
+        self.held_mass = held_mass
+        self.visual_scale = visual_scale
+        self.tip = np.zeros(3)  # the tool centre point in the spindle's frame (set by place)
+
+    # ---- model building ----------------------------------------------------------------------------
+    @property
+    def flange_name(self) -> str:
+        return f"{self.prefix}/spindle"
+
+    @property
+    def wrist_camera(self) -> str:
+        return f"{self.prefix}/wrist"
+
+    def build(self, spec: mujoco.MjSpec) -> mujoco.MjsBody:
+        """Add the arm, its spindle, the task-space tendons and actuators to ``spec``; returns the spindle
+        (the body grasp welds attach to)."""
+        c, p = self.config, self.prefix
+        arm = franka_spec()
+        _, link7_R = nominal_posture()
+        hand = arm.body("panda0_link7")
+        # the spindle's frame is world-aligned at the nominal posture: z up, along the (downward) tool axis
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, link7_R.T.flatten())
+        spindle = hand.add_body(name="spindle", pos=[0.0, 0.0, 0.21], quat=quat.tolist())
+        spindle.gravcomp = 1.0
+        spindle.add_joint(
+            name="spindle",
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=[0, 0, 1],
+            armature=0.005,
+            limited=mujoco.mjtLimited.mjLIMITED_FALSE,
+        )
+        spindle.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[0.012, 0.02, 0],
+            pos=[0, 0, 0.02],
+            rgba=(0.25, 0.25, 0.3, 1.0),
+            contype=0,
+            conaffinity=0,
+            group=2,
+            mass=0.1,
+        )
+        spindle.add_site(name="ft", size=[0.004, 0, 0], group=5)
+        spindle.add_camera(name="wrist", pos=[0.0, -0.05, 0.03], fovy=60.0)
+        frame = spec.worldbody.add_frame()
+        frame.attach_body(arm.body("panda0_link0"), f"{p}/", "")
+        joints = [f"{p}/{j}" for j in ARM_JOINTS]
+        for k in range(6):  # J^T f: tendon k's coefficients are row k of the Jacobian (set per step)
+            tendon = spec.add_tendon(name=f"{p}/task{k}")
+            for j in joints:
+                tendon.wrap_joint(j, 1.0)
+            limit = c.force_limit if k < 3 else c.torque_limit
+            kp = c.kp_translation if k < 3 else c.kp_rotation
+            spec.add_actuator(
+                name=f"{p}/task{k}",
+                target=f"{p}/task{k}",
+                trntype=mujoco.mjtTrn.mjTRN_TENDON,
+                gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+                biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+                gainprm=[kp] + [0] * 9,
+                biasprm=[0, -kp, 0] + [0] * 7,
+                forcelimited=True,
+                forcerange=[-limit, limit],
+            )
+        spec.add_actuator(
+            name=f"{p}/spindle",
+            target=f"{p}/spindle",
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+            biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+            gainprm=[c.spindle_kp] + [0] * 9,
+            biasprm=[0, -c.spindle_kp, -2 * np.sqrt(c.spindle_kp * 0.005)] + [0] * 7,
+            forcelimited=True,
+            forcerange=[-c.spindle_torque, c.spindle_torque],
+        )
+        for j in joints:
+            spec.add_actuator(
+                name=f"{j}/posture",
+                target=j,
+                trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+                biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+                gainprm=[c.posture_kp] + [0] * 9,
+                biasprm=[0, -c.posture_kp, -c.posture_kv] + [0] * 7,
+            )
+        spec.add_sensor(
+            name=f"{p}/force",
+            type=mujoco.mjtSensor.mjSENS_FORCE,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=f"{p}/ft",
+        )
+        spec.add_sensor(
+            name=f"{p}/torque",
+            type=mujoco.mjtSensor.mjSENS_TORQUE,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=f"{p}/ft",
+        )
+        return spec.body(self.flange_name)
+
+    # ---- runtime -------------------------------------------------------------------------------------
+    def bind(self, model: mujoco.MjModel) -> None:
+        """Look every id up once."""
+        p = self.prefix
+        self._model = model
+        joints = [model.joint(f"{p}/{j}") for j in ARM_JOINTS]
+        self._qadr = np.array([j.qposadr[0] for j in joints])
+        self._dadr = np.array([j.dofadr[0] for j in joints])
+        spindle = model.joint(f"{p}/spindle")
+        self._spindle_q, self._spindle_d = int(spindle.qposadr[0]), int(spindle.dofadr[0])
+        self._task = np.array([model.actuator(f"{p}/task{k}").id for k in range(6)])
+        self._spin_act = model.actuator(f"{p}/spindle").id
+        self._posture = np.array([model.actuator(f"{p}/{j}/posture").id for j in ARM_JOINTS])
+        tendons = [model.tendon(f"{p}/task{k}").id for k in range(6)]
+        self._wraps = np.array([model.tendon_adr[t] + np.arange(7) for t in tendons])
+        self._base = model.body(f"{p}/panda0_link0").id
+        self._hand = model.body(f"{p}/panda0_link7").id
+        self._spindle = model.body(self.flange_name).id
+        self._site = model.site(f"{p}/ft").id
+        self._force = model.sensor(f"{p}/force").adr[0]
+        self._torque = model.sensor(f"{p}/torque").adr[0]
+        self._q0, _ = nominal_posture()
+        c = self.config
+        self._kp = np.array([c.kp_translation] * 3 + [c.kp_rotation] * 3)
+        self._lag = np.array([c.lag_translation] * 3 + [c.lag_tilt] * 3)
+        self._jacp, self._jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+        self._target = Pose.identity()
+        self._hand_target = np.eye(3)
+
+    def place(self, data: mujoco.MjData, position: np.ndarray, yaw: float = 0.0, reach: float = 0.0) -> None:
+        """Put the tool centre point at ``position`` with the tool axis vertical, the hand ``reach`` above
+        it (how far the held component reaches up from the point it holds); the base moves so that the arm
+        stands in its nominal posture (see the module's Mount)."""
+        model = self._model
+        standoff = float(np.clip(reach, 0.02, 0.8))
+        self.tip = np.array([0.0, 0.0, -standoff])
+        model.site_pos[self._site] = self.tip
+        spindle_at = np.asarray(position, float) + np.array([0.0, 0.0, standoff])
+        # the spindle sits 0.21 m along link 7's z from its origin; the nominal grasp point is that point
+        model.body_pos[self._base] = spindle_at - NOMINAL_GRASP
+        data.qpos[self._qadr] = self._q0
+        data.qvel[self._dadr] = 0.0
+        data.qpos[self._spindle_q], data.qvel[self._spindle_d] = yaw, 0.0
+        data.ctrl[self._spin_act] = yaw
+        data.ctrl[self._posture] = self._q0
+        mujoco.mj_kinematics(model, data)
+        self._target = Pose(np.eye(3), np.asarray(position, float).copy())
+        self._hand_target = data.xmat[self._hand].reshape(3, 3).copy()
+        self._linearise(data)
+
+    def shift(self, data: mujoco.MjData, delta: np.ndarray, axes: tuple[int, ...] = (0, 1, 2)) -> None:
+        """Move the tool centre point (joints and target) by ``delta`` along the given world axes, at once
+        (the joints by the Jacobian's least-squares step)."""
+        move = np.zeros(3)
+        for a in axes:
+            move[a] = delta[a]
+        self._refresh(data)
+        J = np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
+        dq = J.T @ np.linalg.solve(J @ J.T + 1e-9 * np.eye(6), np.concatenate([move, np.zeros(3)]))
+        data.qpos[self._qadr] += dq
+        self._target = Pose(self._target.R, self._target.t + move)
+        mujoco.mj_kinematics(self._model, data)
+        self._linearise(data)
+
+    def command(self, data: mujoco.MjData, delta: np.ndarray) -> None:
+        """Move the targets by ``delta`` (x, y, z in m; roll, pitch about the world axes and the spindle's
+        yaw in rad), each kept within its lag of the actual pose (bounded push, no wind-up), and refresh the
+        task-space tendons at the current posture."""
+        c = self.config
+        spin = float(data.qpos[self._spindle_q])
+        target = data.ctrl[self._spin_act] + delta[5]
+        data.ctrl[self._spin_act] = np.clip(target, spin - c.lag_yaw, spin + c.lag_yaw)
+        tilt = np.array([delta[3], delta[4], 0.0])
+        turn = Pose.identity().R if not tilt.any() else _exp(tilt)
+        self._target = Pose(self._target.R, self._target.t + delta[:3])
+        self._hand_target = turn @ self._hand_target
+        self._linearise(data)
+
+    # ---- the controller --------------------------------------------------------------------------------
+    def _refresh(self, data: mujoco.MjData) -> np.ndarray:
+        """Kinematics and the Jacobian at the tool centre point now; returns that point (world)."""
+        model = self._model
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        R = data.xmat[self._spindle].reshape(3, 3)
+        tcp = data.xpos[self._spindle] + R @ self.tip
+        mujoco.mj_jac(model, data, self._jacp, self._jacr, tcp, self._spindle)
+        mujoco.mj_jacBody(model, data, np.zeros((3, model.nv)), self._jacr, self._hand)
+        return tcp
+
+    def _linearise(self, data: mujoco.MjData) -> None:
+        """Set the tendons to ``J`` at the current posture, the setpoints to the clamped errors and the
+        damping to the task-space inertia's critical value."""
+        model, c = self._model, self.config
+        tcp = self._refresh(data)
+        J = np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
+        q = data.qpos[self._qadr]
+        hand_R = data.xmat[self._hand].reshape(3, 3)
+        error = np.concatenate([self._target.t - tcp, rotation_vector(self._hand_target @ hand_R.T)])
+        clamped = np.clip(error, -self._lag, self._lag)
+        self._target = Pose(self._target.R, tcp + clamped[:3])
+        if np.any(clamped[3:] != error[3:]):
+            self._hand_target = _exp(clamped[3:]) @ hand_R
+        for k in range(6):
+            model.wrap_prm[self._wraps[k]] = J[k]
+        data.ctrl[self._task] = J @ q + clamped
+        # critical damping for the task-space inertia (the held component's mass on the translations)
+        mujoco.mj_crb(model, data)
+        mujoco.mj_factorM(model, data)
+        full = np.zeros((6, model.nv))
+        full[:, self._dadr] = J
+        minv_jt = np.zeros((6, model.nv))
+        mujoco.mj_solveM(model, data, minv_jt, full)
+        inertia = np.diag(np.linalg.inv(full @ minv_jt.T + 1e-9 * np.eye(6))).copy()
+        inertia[:3] += self.held_mass
+        model.actuator_biasprm[self._task, 2] = (
+            -2 * c.damping_ratio * np.sqrt(self._kp * np.maximum(inertia, 1e-6))
+        )
+
+    # ---- sensing -------------------------------------------------------------------------------------
+    def flange_pose(self, data: mujoco.MjData) -> Pose:
+        """The tool centre point: the spindle's frame moved to the held attachment."""
+        R = data.xmat[self._spindle].reshape(3, 3).copy()
+        return Pose(R, data.xpos[self._spindle] + R @ self.tip)
+
+    def wrench(self, data: mujoco.MjData) -> np.ndarray:
+        """Force (N) and torque (N m) at the tool centre point, in the spindle's frame."""
+        return np.concatenate(
+            [data.sensordata[self._force : self._force + 3], data.sensordata[self._torque : self._torque + 3]]
+        )
+
+    def velocity(self, data: mujoco.MjData) -> np.ndarray:
+        """The tool centre point's linear velocity (m/s, world) and the hand's angular velocity (rad/s,
+        world), the spindle's rate added about z."""
+        self._refresh(data)
+        v = self._jacp @ data.qvel
+        w = self._jacr @ data.qvel
+        w[2] += data.qvel[self._spindle_d]
+        return np.concatenate([v, w])
+
+
+def _exp(rotvec: np.ndarray) -> np.ndarray:
+    """The rotation matrix of a rotation vector."""
+    quat = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(
+        quat, rotvec / max(np.linalg.norm(rotvec), 1e-12), float(np.linalg.norm(rotvec))
+    )
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, quat)
+    return R.reshape(3, 3)

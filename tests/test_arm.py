@@ -1,0 +1,133 @@
+"""The Franka Panda embodiment (robot="panda"): every operation reachable inside the joint limits, the
+oracle solves, the blind push fails, the push is bounded, screws turn through the spindle, nothing leaks
+before contact, and the observation contract is the floating gripper's."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import connector_envs
+from connector_envs.arm import ARM_JOINTS, TORQUE_LIMITS, MissingArmModel, franka_folder
+from connector_envs.env import AssemblyEnv
+from connector_envs.registry import TASKS, operation_count
+from connector_envs.strategies.reference import BelievedTarget, Oracle
+
+try:  # the arm extra: the Panda's model files (nothing of gymnasium-robotics is imported)
+    franka_folder()
+except MissingArmModel:
+    pytest.skip("needs the arm extra (gymnasium-robotics)", allow_module_level=True)
+
+OPERATIONS = [(t, k) for t in TASKS for k in range(operation_count(t))]
+
+
+def _run(env, strategy, seed):
+    obs, info = env.reset(seed=seed)
+    strategy.reset(obs, info)
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(strategy.act(obs, info))
+        done = terminated or truncated
+    return info
+
+
+def _joint_ranges(env):
+    ids = [env.model.joint(f"panda/{j}").id for j in ARM_JOINTS]
+    return env.model.jnt_range[ids].T
+
+
+def test_every_operation_starts_where_the_floating_gripper_does_inside_the_joint_limits():
+    for task, op in OPERATIONS:
+        floating, arm = AssemblyEnv(task, operation=op), AssemblyEnv(task, operation=op, robot="panda")
+        floating.reset(seed=0)
+        arm.reset(seed=0)
+        tcp, flange = arm.gripper.flange_pose(arm.data), floating.gripper.flange_pose(floating.data)
+        np.testing.assert_allclose(tcp.t, flange.t, atol=1e-9, err_msg=f"{task} {op}")
+        np.testing.assert_allclose(tcp.R, np.eye(3), atol=1e-6)
+        lo, hi = _joint_ranges(arm)
+        q = arm.data.qpos[arm.gripper._qadr]
+        assert np.all(q > lo + 0.1) and np.all(q < hi - 0.1), (task, op)
+        floating.close()
+        arm.close()
+
+
+@pytest.mark.parametrize(
+    "task,op", [("chair", 5), ("shoe_shelf", 1), ("shoe_shelf", 3), ("plane", 9), ("lego_figure", 7)]
+)
+def test_the_oracle_solves_with_the_arm_and_joints_and_torques_stay_in_their_limits(task, op):
+    env = AssemblyEnv(task, operation=op, robot="panda")
+    for seed in range(2):
+        obs, info = env.reset(seed=seed)
+        oracle = Oracle()
+        oracle.reset(obs, info)
+        lo, hi = _joint_ranges(env)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(oracle.act(obs, info))
+            done = terminated or truncated
+            q = env.data.qpos[env.gripper._qadr]
+            assert np.all(q >= lo) and np.all(q <= hi)
+            tau = np.abs(env.data.qfrc_actuator[env.gripper._dadr])
+            assert np.all(tau <= np.array(TORQUE_LIMITS) + 1e-6)
+        assert info["is_success"] and not info["sim_unstable"], (task, op, seed, info["translation_error"])
+
+
+def test_a_screw_turns_through_the_spindle_while_the_arm_holds_its_wrist():
+    env = AssemblyEnv("shoe_shelf", operation=1, robot="panda")
+    info = _run(env, Oracle(), 0)
+    assert info["is_success"]
+    spun = abs(env.data.qpos[env.gripper._spindle_q])
+    assert spun > 4 * np.pi  # more than two turns: beyond what the Panda's last joint could turn
+    wrist = env.data.qpos[env.gripper._qadr][6]
+    lo, hi = _joint_ranges(env)
+    assert lo[6] < wrist < hi[6]
+
+
+def test_the_blind_push_fails_with_the_arm():
+    env = AssemblyEnv("plane", operation=1, robot="panda")
+    wins = [_run(env, BelievedTarget(), seed)["is_success"] for seed in range(4)]
+    assert not any(wins)
+    env = AssemblyEnv("plane", operation=1, robot="panda", perturbation=0.0)
+    assert _run(env, BelievedTarget(), 0)["is_success"]  # positive control: without an offset it goes in
+
+
+def test_the_push_is_bounded_against_a_jam():
+    """Pushing down onto the fixed part for many steps: the axial force settles at the task-space limit
+    (30 N, as the floating gripper's), not growing with the commanded travel."""
+    env = AssemblyEnv("plane", operation=1, robot="panda", perturbation=0.003, sensor_noise=0.0)
+    env.reset(seed=0)
+    forces = []
+    for _ in range(60):
+        env.step(np.array([0, 0, -1, 0, 0, 0], dtype=np.float32))
+        forces.append(abs(env.gripper.wrench(env.data)[2]))
+    assert max(forces[-20:]) <= 30.0 + 2.0
+    assert max(forces) > 10.0  # positive control: it did push against something
+
+
+def test_nothing_of_the_offset_reaches_the_observation_before_contact():
+    """The same actions in the air under two hidden offsets: identical observations (sensor noise off),
+    until contact, after which they differ (positive control)."""
+    traces = []
+    for seed in (0, 1):
+        env = AssemblyEnv("plane", operation=1, robot="panda", sensor_noise=0.0)
+        obs, info = env.reset(seed=seed)
+        seen = [obs]
+        for _ in range(25):
+            obs, *_ = env.step(np.array([0, 0, -0.5, 0, 0, 0], dtype=np.float32))
+            seen.append(obs)
+        traces.append((np.array(seen), info["hidden_offset"]))
+    (a, offset_a), (b, offset_b) = traces
+    assert np.linalg.norm(offset_a - offset_b) > 1e-3
+    np.testing.assert_array_equal(a[:5], b[:5])  # 5 steps x 1 mm: still 1.5 cm in the air
+    assert np.abs(a[-5:] - b[-5:]).max() > 1e-3  # touched: the wrench differs
+
+
+def test_the_arm_keeps_the_observation_contract_and_its_ids_are_registered():
+    env = gym.make("Connector/Plane-Panda-v0", operation=1)
+    assert env.unwrapped.robot == "panda"
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (23,) and env.observation_space.contains(obs)
+    assert sorted(connector_envs.registry.PANDA_ENV_IDS.values()) == sorted(TASKS)
+    with pytest.raises(ValueError, match="floating, panda"):
+        AssemblyEnv("plane", operation=1, robot="ur5")
