@@ -7,7 +7,8 @@ geometry, cameras or rendering):
   beside it (Spiral Search on the chair's op 5, tuning seed 0);
 * ``docs/pictures/cameras.png``: what ``obs_mode`` observes at the start of one operation per task: the
   wrist camera's RGB and depth, the scene camera's RGB;
-* ``docs/pictures/gripper.png``: the floating gripper holding a dowel above its hole.
+* ``docs/pictures/gripper.png``: the floating gripper holding a dowel above its hole;
+* ``docs/pictures/arm.png``: the Franka Panda (``robot="panda"``, the arm extra) at the chair's op 5.
 
     MUJOCO_GL=egl python benchmarks/env_pictures.py [--out docs/pictures]
 """
@@ -98,6 +99,29 @@ def gripper(path: Path) -> None:
     env.close()
 
 
+def arm(path: Path, width: int = 960, height: int = 720) -> bool:
+    """The Panda at the chair's op 5 (a front rail onto two dowels); False where the arm extra is missing."""
+    from connector_envs.arm import MissingArmModel
+
+    try:
+        env = AssemblyEnv("chair", operation=5, robot="panda")
+    except MissingArmModel:
+        return False
+    env.reset(seed=0)
+    env.model.vis.global_.offwidth, env.model.vis.global_.offheight = width, height
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    base = env.data.xpos[env.model.body("panda/panda0_link0").id]
+    cam.lookat[:] = (base + env.gripper.flange_pose(env.data).t) / 2 + np.array([0.0, 0.0, 0.1])
+    cam.distance, cam.azimuth, cam.elevation = 1.9, 150.0, -15.0
+    renderer = mujoco.Renderer(env.model, height, width)
+    renderer.update_scene(env.data, camera=cam)
+    Image.fromarray(renderer.render()).save(path)
+    renderer.close()
+    env.close()
+    return True
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "pictures")
@@ -109,7 +133,10 @@ def main() -> None:
     _, success = record_episode(
         "chair", 5, "spiral", 0, args.out / "insertion.gif", every=2, width=320, height=240
     )
-    for name in ("hero.png", "cameras.png", "gripper.png", "insertion.gif"):
+    names = ["hero.png", "cameras.png", "gripper.png", "insertion.gif"]
+    if arm(args.out / "arm.png"):
+        names.append("arm.png")
+    for name in names:
         size = (args.out / name).stat().st_size // 1024
         print(f"wrote {(args.out / name)} ({size} KiB)" + (f": {success=}" if name.endswith("gif") else ""))
 

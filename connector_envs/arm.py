@@ -195,6 +195,16 @@ class PandaArm:
         )
         spindle.add_site(name="ft", size=[0.004, 0, 0], group=5)
         spindle.add_camera(name="wrist", pos=[0.0, -0.05, 0.03], fovy=60.0)
+        arm.body("panda0_link0").add_geom(  # the pedestal the cell raises per operation (drawn only)
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[0.07, 1.0, 0],
+            pos=[0, 0, -1.0],
+            rgba=(0.35, 0.35, 0.38, 1.0),
+            contype=0,
+            conaffinity=0,
+            group=2,
+            mass=0,
+        )
         frame = spec.worldbody.add_frame()
         frame.attach_body(arm.body("panda0_link0"), f"{p}/", "")
         joints = [f"{p}/{j}" for j in ARM_JOINTS]
