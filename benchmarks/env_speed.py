@@ -7,7 +7,8 @@ Per workload (task, operation), Grid Search trials run as the leaderboard runs t
 replayed with raw ``mj_step`` (``frame_skip`` substeps each, welds and their poses restored), so the
 ``env / raw`` column compares the env with MuJoCo alone on the very same workload.
 
-Run: ``python benchmarks/env_speed.py [--trials 3] [--write docs/benchmarks.md]``.
+Run: ``python benchmarks/env_speed.py [--trials 3] [--write docs/benchmarks.md]``; with ``--robots floating
+panda`` the same workloads per embodiment instead (the robot-speed section).
 """
 
 from __future__ import annotations
@@ -46,12 +47,20 @@ def anchor_speed(steps: int = 4000) -> float:
 
 
 def workload_speed(
-    task: str, operation: int, trials: int, fixture: str = "static", multiccd: bool | None = None
+    task: str,
+    operation: int,
+    trials: int,
+    fixture: str = "static",
+    multiccd: bool | None = None,
+    robot: str = "floating",
 ) -> dict[str, float]:
     """Grid Search trials on one operation: sim s per wall s of ``env.step`` and of raw ``mj_step`` on the
     same recorded states, the mean contact count and the successes. ``fixture`` is the env's; ``multiccd``
-    overrides the env's choice of contact points per pair (None: the env's)."""
-    env = AssemblyEnv(task, operation=operation, **({"fixture": fixture} if fixture != "static" else {}))
+    overrides the env's choice of contact points per pair (None: the env's); ``robot`` the embodiment."""
+    kwargs = {"fixture": fixture} if fixture != "static" else {}
+    if robot != "floating":  # (older checkouts, run by speed_history.py, have no robot argument)
+        kwargs["robot"] = robot
+    env = AssemblyEnv(task, operation=operation, **kwargs)
     wrapped = HideGroundTruth(env)
     model, data = env.model, env.data
     states, eq_data, contacts = [], [], []
@@ -124,6 +133,24 @@ def report(trials: int, fixture: str = "static", multiccd: bool | None = None) -
     return "\n".join(lines)
 
 
+def robot_report(trials: int, robots: list[str]) -> str:
+    """The same workloads per embodiment, each against the first robot's speed on it (measured in turn,
+    per workload, so a change of pace tilts no robot)."""
+    lines = [
+        f"Grid Search, {trials} trials per operation on seeds 0-{trials - 1} ({machine()}); the ratio is each "
+        f"embodiment's sim s per wall s over {robots[0]}'s on the same operation.",
+        "",
+        "| task | op | " + " | ".join(f"{r}: sim s / wall s" for r in robots) + " | "
+        + " | ".join(f"{r} / {robots[0]}" for r in robots[1:]) + " |",
+        "|---|---|" + "---|" * (2 * len(robots) - 1),
+    ]
+    for task, op in WORKLOADS:
+        speed = [workload_speed(task, op, trials, robot=r)["env"] for r in robots]
+        ratios = " | ".join(f"{s / speed[0]:.2f}" for s in speed[1:])
+        lines.append(f"| {task} | {op} | " + " | ".join(f"{s:.1f}" for s in speed) + f" | {ratios} |")
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=3)
@@ -132,8 +159,19 @@ if __name__ == "__main__":
     parser.add_argument(
         "--multiccd", choices=("on", "off"), help="force MuJoCo's multiccd (default: the env's choice)"
     )
+    parser.add_argument(
+        "--robots",
+        nargs="+",
+        help="compare embodiments instead (e.g. floating panda; the panda needs the arm extra); --write "
+        "then fills the robot-speed section",
+    )
     args = parser.parse_args()
-    table = report(args.trials, args.fixture, None if args.multiccd is None else args.multiccd == "on")
+    if args.robots:
+        table = robot_report(args.trials, args.robots)
+        section = "robot-speed"
+    else:
+        table = report(args.trials, args.fixture, None if args.multiccd is None else args.multiccd == "on")
+        section = "env-speed"
     print(table)
     if args.write:
-        write_section(args.write, "env-speed", table)
+        write_section(args.write, section, table)
