@@ -140,8 +140,11 @@ def robot_report(trials: int, robots: list[str]) -> str:
         f"Grid Search, {trials} trials per operation on seeds 0-{trials - 1} ({machine()}); the ratio is each "
         f"embodiment's sim s per wall s over {robots[0]}'s on the same operation.",
         "",
-        "| task | op | " + " | ".join(f"{r}: sim s / wall s" for r in robots) + " | "
-        + " | ".join(f"{r} / {robots[0]}" for r in robots[1:]) + " |",
+        "| task | op | "
+        + " | ".join(f"{r}: sim s / wall s" for r in robots)
+        + " | "
+        + " | ".join(f"{r} / {robots[0]}" for r in robots[1:])
+        + " |",
         "|---|---|" + "---|" * (2 * len(robots) - 1),
     ]
     for task, op in WORKLOADS:

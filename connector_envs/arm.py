@@ -400,6 +400,11 @@ class PandaArm:
         w[2] += data.qvel[self._spindle_d]
         return np.concatenate([v, w])
 
+    def joint_state(self, data: mujoco.MjData) -> np.ndarray:
+        """The arm's joint angles (rad) and rates (rad/s): the observation's ``joint_positions`` and
+        ``joint_velocities``."""
+        return np.concatenate([data.qpos[self._qadr], data.qvel[self._dadr]])
+
 
 def _exp(rotvec: np.ndarray) -> np.ndarray:
     """The rotation matrix of a rotation vector."""

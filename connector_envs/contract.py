@@ -88,11 +88,33 @@ SENSOR_NOISE: dict[str, tuple[float, ...]] = {
 OBSERVATION_STRUCTURE = {name: size for name, (size, _) in OBSERVATION_FIELDS.items()}
 
 
-def noise_std(scale: float = 1.0) -> np.ndarray:
-    """Per-element standard deviation of the observation noise, :data:`SENSOR_NOISE` times ``scale``."""
+#: The fields an arm adds after the contract's (``robot="panda"``): its joints' angles (rad) and rates
+#: (rad/s), read by name from ``env.observation_structure``; its encoders' noise (0.1 mrad, 1 mrad/s).
+ARM_OBSERVATION_FIELDS: dict[str, tuple[int, float]] = {
+    "joint_positions": (7, float(np.pi)),
+    "joint_velocities": (7, 10.0),
+}
+ARM_SENSOR_NOISE: dict[str, tuple[float, ...]] = {"joint_positions": (1e-4,), "joint_velocities": (1e-3,)}
+
+
+def observation_fields(arm: bool = False) -> dict[str, tuple[int, float]]:
+    """The observation's fields in order (name -> (size, bound)): the contract's, and an arm's after them."""
+    return {**OBSERVATION_FIELDS, **(ARM_OBSERVATION_FIELDS if arm else {})}
+
+
+def observation_bound(arm: bool = False) -> np.ndarray:
+    """Per-element bounds of the observation (:data:`OBS_BOUND`, an arm's fields after)."""
+    fields = observation_fields(arm)
+    return np.concatenate([np.full(size, bound, dtype=np.float32) for size, bound in fields.values()])
+
+
+def noise_std(scale: float = 1.0, arm: bool = False) -> np.ndarray:
+    """Per-element standard deviation of the observation noise, :data:`SENSOR_NOISE` (and an arm's
+    :data:`ARM_SENSOR_NOISE`) times ``scale``."""
+    noise = {**SENSOR_NOISE, **ARM_SENSOR_NOISE}
     parts = []
-    for name, (size, _) in OBSERVATION_FIELDS.items():
-        std = np.broadcast_to(np.asarray(SENSOR_NOISE.get(name, (0.0,)), dtype=float), (size,))
+    for name, (size, _) in observation_fields(arm).items():
+        std = np.broadcast_to(np.asarray(noise.get(name, (0.0,)), dtype=float), (size,))
         parts.append(scale * std)
     return np.concatenate(parts)
 

@@ -28,11 +28,10 @@ from .contract import (
     ACTION_SCALE,
     ACTION_SIZE,
     OBS,
-    OBS_BOUND,
-    OBS_SIZE,
-    OBSERVATION_STRUCTURE,
     OP_TYPES,
     noise_std,
+    observation_bound,
+    observation_fields,
 )
 from .faults import detect_fault
 from .geometry import Pose, quat, rotation_vector, yaw
@@ -326,15 +325,17 @@ class AssemblyEnv(gym.Env):
         ]
         self._mechanics = ConnectionMechanics(self.model, self.data, idx, self.gripper, self._ops)
         self.action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), dtype=np.float32)
-        self.state_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
+        arm = robot != "floating"  # an arm adds its joints' fields after the contract's
+        self._bound = observation_bound(arm)
+        self.state_space = spaces.Box(-self._bound, self._bound, dtype=np.float32)
         self.observation_space = self.images.space(self.state_space)
         # aimed at every operation whatever obs_mode (render_mode may use them); they render only for images
         wrist = self.model.camera(self.gripper.wrist_camera).id
         self._cameras = ObservationCameras(self.model, self.images, wrist, extent)
-        self.observation_structure = dict(OBSERVATION_STRUCTURE)
-        self._noise_std = noise_std(cfg.sensor_noise)
+        self.observation_structure = {name: size for name, (size, _) in observation_fields(arm).items()}
+        self._noise_std = noise_std(cfg.sensor_noise, arm)
         self._noise_rng = np.random.default_rng(0)
-        self._bias, self._drift = np.zeros(OBS.size), np.zeros(OBS.size)  # the sensor's, per episode
+        self._bias, self._drift = np.zeros(self._bound.size), np.zeros(self._bound.size)  # per episode
         self._sensor_errors = bool(cfg.force_bias or cfg.torque_bias or cfg.force_drift)
         self._sensed: collections.deque[np.ndarray] = collections.deque(maxlen=cfg.latency + 1)
         self._elapsed = 0  # control steps since reset (the drift's clock)
@@ -394,7 +395,9 @@ class AssemblyEnv(gym.Env):
         obs = self._observe()
         if self._sensor_errors:
             seconds = self._elapsed / self.config.control_frequency
-            obs = np.clip(obs + self._bias + self._drift * seconds, -OBS_BOUND, OBS_BOUND).astype(np.float32)
+            obs = np.clip(obs + self._bias + self._drift * seconds, -self._bound, self._bound).astype(
+                np.float32
+            )
         if not self._sensed:
             self._sensed.extend([obs] * self._sensed.maxlen)  # type: ignore[operator]
         self._sensed.append(obs)
@@ -594,16 +597,17 @@ class AssemblyEnv(gym.Env):
                 self.gripper.velocity(self.data),
                 onehot,
                 [self._mechanics.progress, engaged],
+                self.gripper.joint_state(self.data),
             ]
         )
         if self.config.sensor_noise:
             obs = obs + self._noise_rng.normal(0.0, self._noise_std)
-        return np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
+        return np.clip(obs, -self._bound, self._bound).astype(np.float32)
 
     def _emit(self, state: np.ndarray | None) -> Any:
         """The observation of ``obs_mode`` from the state vector (None: a faulted step's, all zeros)."""
         if state is None:
-            state = np.zeros(OBS_SIZE, dtype=np.float32)
+            state = np.zeros(self._bound.size, dtype=np.float32)
         if not self.images.images:
             return state
         images = self._cameras.observe(self.data) if not self._unstable else self._cameras.blank()

@@ -179,3 +179,7 @@ class FloatingGripper:
     def velocity(self, data: mujoco.MjData) -> np.ndarray:
         """Joint velocities: linear (m/s, world axes) then roll, pitch, yaw rates (rad/s)."""
         return data.qvel[self._dadr].copy()
+
+    def joint_state(self, data: mujoco.MjData) -> np.ndarray:
+        """What an arm adds to the observation: nothing here (the contract's fields say it all)."""
+        return np.zeros(0)

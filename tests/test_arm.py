@@ -123,11 +123,23 @@ def test_nothing_of_the_offset_reaches_the_observation_before_contact():
     assert np.abs(a[-5:] - b[-5:]).max() > 1e-3  # touched: the wrench differs
 
 
-def test_the_arm_keeps_the_observation_contract_and_its_ids_are_registered():
-    env = gym.make("Connector/Plane-Panda-v0", operation=1)
-    assert env.unwrapped.robot == "panda"
+def test_the_arm_keeps_the_observation_contract_adds_its_joints_and_its_ids_are_registered():
+    from connector_envs.contract import OBS, OBSERVATION_STRUCTURE
+
+    env = gym.make("Connector/Plane-Panda-v0", operation=1, sensor_noise=0.0)
+    arm = env.unwrapped
+    assert arm.robot == "panda"
+    structure = arm.observation_structure
+    assert list(structure)[: len(OBSERVATION_STRUCTURE)] == list(OBSERVATION_STRUCTURE)  # the contract first
+    assert list(structure)[len(OBSERVATION_STRUCTURE) :] == ["joint_positions", "joint_velocities"]
     obs, _ = env.reset(seed=0)
-    assert obs.shape == (23,) and env.observation_space.contains(obs)
+    assert obs.shape == (23 + 14,) and env.observation_space.contains(obs)
+    obs, *_ = env.step(np.array([1, 0, 0, 0, 0, 0], dtype=np.float32))
+    np.testing.assert_allclose(obs[23:30], arm.data.qpos[arm.gripper._qadr], atol=1e-6)
+    np.testing.assert_allclose(obs[30:37], arm.data.qvel[arm.gripper._dadr], atol=1e-5)
+    assert obs[OBS.velocity][0] > 0.005  # the contract's fields mean what they mean: moving along +x
+    floating = AssemblyEnv("plane", operation=1)
+    assert floating.observation_space.shape == (23,)  # the default embodiment's contract is unchanged
     assert sorted(connector_envs.registry.PANDA_ENV_IDS.values()) == sorted(TASKS)
     with pytest.raises(ValueError, match="floating, panda"):
         AssemblyEnv("plane", operation=1, robot="ur5")
