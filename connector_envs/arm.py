@@ -44,6 +44,7 @@ import mujoco
 import numpy as np
 
 from .geometry import Pose, rotation_vector
+from .gripper import add_wrench_sensors
 
 #: The arm's seven joints, and their torque limits (N m, Franka's published constants).
 ARM_JOINTS = tuple(f"robot:panda0_joint{i}" for i in range(1, 8))
@@ -213,51 +214,21 @@ class PandaArm:
             for j in joints:
                 tendon.wrap_joint(j, 1.0)
             limit = c.force_limit if k < 3 else c.torque_limit
-            kp = c.kp_translation if k < 3 else c.kp_rotation
-            spec.add_actuator(
-                name=f"{p}/task{k}",
-                target=f"{p}/task{k}",
-                trntype=mujoco.mjtTrn.mjTRN_TENDON,
-                gaintype=mujoco.mjtGain.mjGAIN_FIXED,
-                biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-                gainprm=[kp] + [0] * 9,
-                biasprm=[0, -kp, 0] + [0] * 7,
-                forcelimited=True,
-                forcerange=[-limit, limit],
-            )
-        spec.add_actuator(
-            name=f"{p}/spindle",
-            target=f"{p}/spindle",
-            trntype=mujoco.mjtTrn.mjTRN_JOINT,
-            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
-            biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-            gainprm=[c.spindle_kp] + [0] * 9,
-            biasprm=[0, -c.spindle_kp, -2 * np.sqrt(c.spindle_kp * 0.005)] + [0] * 7,
-            forcelimited=True,
-            forcerange=[-c.spindle_torque, c.spindle_torque],
+            kp = c.kp_translation if k < 3 else c.kp_rotation  # (kv: set per control step)
+            _servo(spec, f"{p}/task{k}", f"{p}/task{k}", mujoco.mjtTrn.mjTRN_TENDON, kp, 0.0, limit)
+        spindle_kv = 2 * np.sqrt(c.spindle_kp * 0.005)
+        _servo(
+            spec,
+            f"{p}/spindle",
+            f"{p}/spindle",
+            mujoco.mjtTrn.mjTRN_JOINT,
+            c.spindle_kp,
+            spindle_kv,
+            c.spindle_torque,
         )
         for j in joints:
-            spec.add_actuator(
-                name=f"{j}/posture",
-                target=j,
-                trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                gaintype=mujoco.mjtGain.mjGAIN_FIXED,
-                biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-                gainprm=[c.posture_kp] + [0] * 9,
-                biasprm=[0, -c.posture_kp, -c.posture_kv] + [0] * 7,
-            )
-        spec.add_sensor(
-            name=f"{p}/force",
-            type=mujoco.mjtSensor.mjSENS_FORCE,
-            objtype=mujoco.mjtObj.mjOBJ_SITE,
-            objname=f"{p}/ft",
-        )
-        spec.add_sensor(
-            name=f"{p}/torque",
-            type=mujoco.mjtSensor.mjSENS_TORQUE,
-            objtype=mujoco.mjtObj.mjOBJ_SITE,
-            objname=f"{p}/ft",
-        )
+            _servo(spec, f"{j}/posture", j, mujoco.mjtTrn.mjTRN_JOINT, c.posture_kp, c.posture_kv)
+        add_wrench_sensors(spec, p, f"{p}/ft")
         return spec.body(self.flange_name)
 
     # ---- runtime -------------------------------------------------------------------------------------
@@ -404,6 +375,29 @@ class PandaArm:
         """The arm's joint angles (rad) and rates (rad/s): the observation's ``joint_positions`` and
         ``joint_velocities``."""
         return np.concatenate([data.qpos[self._qadr], data.qvel[self._dadr]])
+
+
+def _servo(
+    spec: mujoco.MjSpec,
+    name: str,
+    target: str,
+    transmission: mujoco.mjtTrn,
+    kp: float,
+    kv: float,
+    limit: float | None = None,
+) -> None:
+    """A position servo ``kp (ctrl - length) - kv velocity`` on a joint or tendon, force-limited if given."""
+    spec.add_actuator(
+        name=name,
+        target=target,
+        trntype=transmission,
+        gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+        biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+        gainprm=[kp] + [0] * 9,
+        biasprm=[0, -kp, -kv] + [0] * 7,
+        forcelimited=limit is not None,
+        forcerange=[-(limit or 0.0), limit or 0.0],
+    )
 
 
 def _exp(rotvec: np.ndarray) -> np.ndarray:

@@ -42,6 +42,16 @@ class GripperConfig:
     tilt_range: float = 0.6  # rad, roll and pitch
 
 
+def add_wrench_sensors(spec: mujoco.MjSpec, prefix: str, site: str) -> None:
+    """The force and torque sensors ``<prefix>/force`` and ``<prefix>/torque`` at ``site``: the 6-axis
+    wrist sensor of either embodiment (the force the site's body takes from its parent, in the site's frame)."""
+    for kind, sensor in (
+        ("force", mujoco.mjtSensor.mjSENS_FORCE),
+        ("torque", mujoco.mjtSensor.mjSENS_TORQUE),
+    ):
+        spec.add_sensor(name=f"{prefix}/{kind}", type=sensor, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
+
+
 class FloatingGripper:
     """Builds the gripper into a spec and drives it in a compiled model."""
 
@@ -111,18 +121,7 @@ class FloatingGripper:
             size=[0.015 * k, 0.01 * k, 0],
             rgba=(0.22, 0.22, 0.26, 1.0),
         )
-        spec.add_sensor(
-            name=f"{self.prefix}/force",
-            type=mujoco.mjtSensor.mjSENS_FORCE,
-            objtype=mujoco.mjtObj.mjOBJ_SITE,
-            objname=f"{self.prefix}/ft",
-        )
-        spec.add_sensor(
-            name=f"{self.prefix}/torque",
-            type=mujoco.mjtSensor.mjSENS_TORQUE,
-            objtype=mujoco.mjtObj.mjOBJ_SITE,
-            objname=f"{self.prefix}/ft",
-        )
+        add_wrench_sensors(spec, self.prefix, f"{self.prefix}/ft")
         return flange
 
     @property

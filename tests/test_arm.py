@@ -143,3 +143,14 @@ def test_the_arm_keeps_the_observation_contract_adds_its_joints_and_its_ids_are_
     assert sorted(connector_envs.registry.PANDA_ENV_IDS.values()) == sorted(TASKS)
     with pytest.raises(ValueError, match="floating, panda"):
         AssemblyEnv("plane", operation=1, robot="ur5")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("task", "op"), OPERATIONS)
+def test_the_oracle_solves_every_operation_with_the_arm(task, op):
+    """Issue #30's validity bar: the oracle succeeds on >= 95 % of five seeds on every one of the 53
+    operations with the arm, with no simulator fault."""
+    env = AssemblyEnv(task, operation=op, robot="panda")
+    outcomes = [_run(env, Oracle(), seed) for seed in range(5)]
+    assert not any(o["sim_unstable"] for o in outcomes), [o["sim_fault"] for o in outcomes]
+    assert sum(o["is_success"] for o in outcomes) >= 5, [o["translation_error"] for o in outcomes]

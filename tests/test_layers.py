@@ -24,6 +24,7 @@ LAYERS: list[tuple[str, set[str]]] = [
             "scene",
             "model",
             "gripper",
+            "arm",
             "mechanics",
             "planning",
             "rewards",
