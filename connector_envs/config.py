@@ -16,6 +16,9 @@ RENDER_MODES = ("human", "rgb_array", "depth_array")
 #: How a single-operation episode holds its fixed component: as static bodies, or as free bodies on soft
 #: fixture welds (what the full task does, where the fixed component changes from one operation to the next).
 FIXTURES = ("static", "weld")
+#: The embodiments: the floating gripper (the default, and the committed leaderboards') and the Franka
+#: Panda arm (``connector_envs.arm``; the ``arm`` extra).
+ROBOTS = ("floating", "panda")
 #: Float arguments that must be >= 0, and those that must be > 0.
 NON_NEGATIVE = (
     "perturbation",
@@ -80,6 +83,7 @@ class EnvConfig:
     width: int = 480
     height: int = 360
     fixture: str = "static"
+    robot: str = "floating"
     camera_name: str | None = None
     camera_id: int | None = None
 
@@ -117,6 +121,8 @@ class EnvConfig:
         object.__setattr__(self, "latency", int(self.latency))
         if self.fixture not in FIXTURES:
             raise ValueError(f"fixture must be one of {list(FIXTURES)}, got {self.fixture!r}")
+        if self.robot not in ROBOTS:
+            raise ValueError(f"robot must be one of {', '.join(ROBOTS)}; got {self.robot!r}")
         if self.render_mode is not None and self.render_mode not in RENDER_MODES:
             raise ValueError(
                 f"render_mode must be one of {list(RENDER_MODES)} or None, got {self.render_mode!r}"

@@ -53,8 +53,6 @@ from .registry import TASKS
 from .rewards import reward_terms, zero_terms
 from .task import Task, load_task
 
-#: The embodiments: the floating gripper (the default, the leaderboard's) and the Franka Panda arm.
-ROBOTS = ("floating", "panda")
 #: Contact classes while an operation runs: fixed bodies collide only with held ones, held ones with
 #: fixed ones and the table; parked bodies with nothing.
 FIXED_BITS, HELD_BITS, PARKED_BITS, TABLE_BITS = (1, 2), (2, 1), (0, 0), (0, 2)
@@ -223,7 +221,7 @@ class AssemblyEnv(gym.Env):
         cameras: Sequence[str] = CAMERAS,
         image_width: int = 64,
         image_height: int = 64,
-        robot: str = "floating",
+        robot: str | None = None,
     ):
         if isinstance(task, str) and task not in TASKS and not Path(task).is_dir():
             raise ValueError(
@@ -249,6 +247,7 @@ class AssemblyEnv(gym.Env):
             "torque_bias": torque_bias,
             "force_drift": force_drift,
             "latency": latency,
+            "robot": robot,
         }
         # the protocol's settings, with those given here changed (None: the protocol's)
         self._protocol = get_protocol(protocol).with_settings(
@@ -286,9 +285,7 @@ class AssemblyEnv(gym.Env):
 
         heaviest = max(p.inertial.mass for p in self.task.parts.values())
         extent = float(np.ptp(np.array([p.pose.t for p in self.task.parts.values()]), axis=0).max())
-        if robot not in ROBOTS:
-            raise ValueError(f"robot must be one of {', '.join(ROBOTS)}; got {robot!r}")
-        self.robot = robot
+        self.robot = robot = cfg.robot
         scale = float(np.clip(extent / 0.4, 0.1, 1.0))
         self.gripper: FloatingGripper | PandaArm = (
             FloatingGripper(GripperConfig(), held_mass=heaviest, visual_scale=scale)

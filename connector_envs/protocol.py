@@ -32,7 +32,8 @@ class Protocol:
     ``force_bias`` N and ``torque_bias`` N m per axis, and its force drift, at most ``force_drift`` N/s per
     axis; ``latency``: the observation is that many control steps old), the step budgets of an insertion and a screw,
     the success thresholds (m, rad), the physics timestep (s) and control rate (Hz), the start height above
-    the target (m) and how a single operation's fixed component is held.
+    the target (m), how a single operation's fixed component is held and the embodiment (``robot``: the
+    floating gripper or the Franka Panda).
 
     Raises:
         ValueError: a setting out of range (the message names it and its range, as the env's do).
@@ -54,6 +55,7 @@ class Protocol:
     control_frequency: float = _DEFAULT.control_frequency
     start_height: float = _DEFAULT.start_height
     fixture: str = _DEFAULT.fixture
+    robot: str = _DEFAULT.robot
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -110,7 +112,13 @@ class Protocol:
 
 #: Settings added after the first protocols had hashes, with the value that leaves the simulation as it was
 #: before them ("off").
-ADDED_OFF: dict[str, Any] = {"force_bias": 0.0, "torque_bias": 0.0, "force_drift": 0.0, "latency": 0}
+ADDED_OFF: dict[str, Any] = {
+    "force_bias": 0.0,
+    "torque_bias": 0.0,
+    "force_drift": 0.0,
+    "latency": 0,
+    "robot": "floating",
+}
 #: The protocol's settings, in field order.
 SETTINGS: tuple[str, ...] = tuple(f.name for f in fields(Protocol) if f.name != "name")
 _TYPES = typing.get_type_hints(Protocol)

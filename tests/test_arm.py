@@ -154,3 +154,21 @@ def test_the_oracle_solves_every_operation_with_the_arm(task, op):
     outcomes = [_run(env, Oracle(), seed) for seed in range(5)]
     assert not any(o["sim_unstable"] for o in outcomes), [o["sim_fault"] for o in outcomes]
     assert sum(o["is_success"] for o in outcomes) >= 5, [o["translation_error"] for o in outcomes]
+
+
+def test_the_leaderboard_runs_the_arm_as_a_protocol_of_its_own(tmp_path):
+    """``--set robot=panda``: the embodiment is a protocol setting (hashed only when it is not the floating
+    gripper, so every committed protocol keeps its hash): its records carry their own protocol and the
+    floating gripper's records never mix with them."""
+    from connector_envs.benchmark import run_leaderboard
+    from connector_envs.benchmark.records import load_records
+    from connector_envs.protocol import PAPER, PROTOCOLS
+
+    arm = PAPER.with_settings(robot="panda")
+    assert arm.sha != PAPER.sha and arm.name == "paper+robot=panda"
+    assert PAPER.with_settings(robot="floating") is PAPER  # positive control: the default is the paper's
+    assert {p.robot for p in PROTOCOLS.values()} == {"floating"}
+    kw = {"tasks": ["plane"], "strategies": ["grid"], "trials": 1, "operations": [1], "progress": False}
+    board = run_leaderboard(tmp_path / "arm", protocol=arm, isolate=False, seeds="public", **kw)
+    (record,) = load_records(tmp_path / "arm" / "trials.jsonl")
+    assert record.protocol_id == arm.sha and board["trials"] == 1
