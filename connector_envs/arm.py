@@ -84,6 +84,7 @@ def franka_spec() -> mujoco.MjSpec:
     spec.nuser_actuator = -1  # its position servos' user data is not used (and would clash on attach)
     for mesh in spec.meshes:  # the include resolves them beside assets.xml; they live under meshes/
         mesh.file = str(root / "meshes" / Path(mesh.file).relative_to(root))
+    spec.meshdir = ""  # the paths are whole (a meshdir would prefix an exported scene's copies too)
     for joint in list(spec.joints):
         if "finger" in joint.name:
             spec.delete(joint)

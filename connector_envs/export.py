@@ -33,8 +33,15 @@ def export_scene(env: AssemblyEnv, out: Path) -> Path:
     the env's state; the keyframe :data:`KEYFRAME` holds that state with the gripper's servo targets.
 
     Raises:
-        ValueError: a joint that cannot be folded (not free, nor a slide or hinge at its body's origin).
+        ValueError: a joint that cannot be folded (not free, nor a slide or hinge at its body's origin), or
+            an arm's scene (``robot="panda"``: its attached model keeps the mesh folder of the package it
+            comes from, which the copied scene cannot follow yet).
     """
+    if env.robot != "floating":
+        raise ValueError(
+            f"export writes the floating gripper's scenes only (this env's robot is {env.robot!r}); "
+            "export the scene without robot=, or render the arm's with render_mode"
+        )
     model, data = env.model, env.data
     spec, _, _ = build_spec(env.task, env.gripper, env.config.timestep, *env._scene)
     out = Path(out)

@@ -156,6 +156,16 @@ def test_the_oracle_solves_every_operation_with_the_arm(task, op):
     assert sum(o["is_success"] for o in outcomes) >= 5, [o["translation_error"] for o in outcomes]
 
 
+def test_export_refuses_the_arm_by_name(tmp_path):
+    from connector_envs.export import export_scene
+
+    env = AssemblyEnv("plane", operation=1, robot="panda")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="floating gripper's scenes only"):
+        export_scene(env, tmp_path / "scene")
+    assert not (tmp_path / "scene").exists()  # nothing half-written
+
+
 def test_the_leaderboard_runs_the_arm_as_a_protocol_of_its_own(tmp_path):
     """``--set robot=panda``: the embodiment is a protocol setting (hashed only when it is not the floating
     gripper, so every committed protocol keeps its hash): its records carry their own protocol and the
