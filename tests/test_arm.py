@@ -182,3 +182,32 @@ def test_the_leaderboard_runs_the_arm_as_a_protocol_of_its_own(tmp_path):
     board = run_leaderboard(tmp_path / "arm", protocol=arm, isolate=False, seeds="public", **kw)
     (record,) = load_records(tmp_path / "arm" / "trials.jsonl")
     assert record.protocol_id == arm.sha and board["trials"] == 1
+
+
+def _held(drift):
+    assert drift.stable
+    assert drift.translation < 0.2e-3, f"{drift.translation * 1e3:.3f} mm"
+    assert drift.rotation < 0.01, f"{drift.rotation * 1e3:.2f} mrad"
+
+
+@pytest.mark.parametrize(("task", "op"), [("chair", 0), ("chair", 17), ("lego_figure", 0)])
+def test_connections_and_grasps_hold_with_the_arm(task, op):
+    """The floating gripper's hold checks (tests/test_physics.py) with the arm: a connection the oracle
+    fastened through the arm, and the grasp in the arm's hand, under the task's loads."""
+    from connector_envs.benchmark.validity import connection_drift, grasp_drift
+
+    fastened, drift = connection_drift(task, op, seed=0, seconds=0.5, robot="panda")
+    assert fastened
+    _held(drift)
+    _held(grasp_drift(task, op, seed=0, seconds=0.5, robot="panda"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("task", "op"), OPERATIONS)
+def test_every_connection_and_grasp_holds_with_the_arm_for_2_s_per_load(task, op):
+    from connector_envs.benchmark.validity import connection_drift, grasp_drift
+
+    fastened, drift = connection_drift(task, op, seed=0, seconds=2.0, robot="panda")
+    assert fastened
+    _held(drift)
+    _held(grasp_drift(task, op, seed=0, seconds=2.0, robot="panda"))

@@ -84,11 +84,13 @@ def hold_under_loads(
     return Drift(worst_t, worst_r, stable)
 
 
-def connection_drift(task: str, operation: int, seed: int = 0, seconds: float = 2.0) -> tuple[bool, Drift]:
-    """Fasten operation ``operation`` with the oracle, release the grasp (the fixed component stays on its
-    fixture), load the held component and measure its drift relative to the fixed reference body.
-    Returns (fastened, drift)."""
-    env = AssemblyEnv(task, operation=operation)
+def connection_drift(
+    task: str, operation: int, seed: int = 0, seconds: float = 2.0, robot: str = "floating"
+) -> tuple[bool, Drift]:
+    """Fasten operation ``operation`` with the oracle (held by ``robot``), release the grasp (the fixed
+    component stays on its fixture), load the held component and measure its drift relative to the fixed
+    reference body. Returns (fastened, drift)."""
+    env = AssemblyEnv(task, operation=operation, robot=robot)
     run_episode(env, Oracle(), seed=seed)
     truth = env.ground_truth()
     fastened = env.outcome().fastened
@@ -100,11 +102,13 @@ def connection_drift(task: str, operation: int, seed: int = 0, seconds: float = 
     )
 
 
-def grasp_drift(task: str, operation: int, seed: int = 0, seconds: float = 2.0) -> Drift:
-    """Load the held component of an operation right after reset, in the gripper with its contacts off
-    (the gripper may give way; only the grasp is measured), at its held attachment (where the gripper
-    holds it and contacts push), and measure its drift relative to the flange."""
-    env = AssemblyEnv(task, operation=operation)
+def grasp_drift(
+    task: str, operation: int, seed: int = 0, seconds: float = 2.0, robot: str = "floating"
+) -> Drift:
+    """Load the held component of an operation right after reset, in the gripper (or ``robot``'s hand)
+    with its contacts off (the gripper may give way; only the grasp is measured), at its held attachment
+    (where the gripper holds it and contacts push), and measure its drift relative to the flange."""
+    env = AssemblyEnv(task, operation=operation, robot=robot)
     env.reset(seed=seed)
     truth = env.ground_truth()
     geoms = env.index.geoms[truth.held_body]
