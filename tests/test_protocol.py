@@ -49,9 +49,11 @@ def _approach(env: AssemblyEnv, seed: int, truth: bool = False) -> tuple[np.ndar
     return np.concatenate(features), info["hidden_offset"]
 
 
-def _held_out_r2(task: str, operation: int, truth: bool = False, protocol: str = "paper") -> np.ndarray:
+def _held_out_r2(
+    task: str, operation: int, truth: bool = False, protocol: str = "paper", robot: str = "floating"
+) -> np.ndarray:
     """R^2 per offset axis of a ridge decoder fitted on TRAIN_SEEDS, on TEST_SEEDS."""
-    env = AssemblyEnv(task, operation=operation, protocol=protocol)
+    env = AssemblyEnv(task, operation=operation, protocol=protocol, robot=robot)
     train = [_approach(env, s, truth) for s in TRAIN_SEEDS]
     test = [_approach(env, s, truth) for s in TEST_SEEDS]
     X, Y = (np.array([t[i] for t in train], dtype=float) for i in (0, 1))
@@ -66,6 +68,21 @@ def _held_out_r2(task: str, operation: int, truth: bool = False, protocol: str =
 @pytest.mark.parametrize(("task", "operation"), SAMPLE)
 def test_the_offset_cannot_be_decoded_before_contact(task, operation):
     assert np.all(_held_out_r2(task, operation) < 0.2)
+
+
+def test_the_offset_cannot_be_decoded_before_contact_with_the_arm():
+    """The same decoder on the Panda's observations (its joint fields too): nothing before contact."""
+    from connector_envs.arm import MissingArmModel, franka_folder
+
+    try:
+        franka_folder()
+    except MissingArmModel:
+        pytest.skip("needs the arm extra")
+    for task, operation in SAMPLE:
+        assert np.all(_held_out_r2(task, operation, robot="panda") < 0.2), (task, operation)
+    # positive control: with the true attachment error beside them, the arm's observations decode it (R^2
+    # 0.86-0.93: 37 features a step, not 23, for the same 60 training seeds)
+    assert np.all(_held_out_r2("plane", 9, truth=True, robot="panda") > 0.8)
 
 
 def test_the_decoder_finds_the_offset_when_it_is_observable():
