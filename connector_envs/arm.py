@@ -122,6 +122,10 @@ def nominal_posture() -> tuple[np.ndarray, np.ndarray]:
         mujoco.mj_jacSite(model, data, jacp, jacr, grasp)
         J = np.vstack([jacp[:, :7], jacr[:, :7]])
         q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err), lo, hi)
+    else:
+        raise RuntimeError(
+            f"the Panda's nominal posture did not converge (residual {np.linalg.norm(err):.2e})"
+        )
     return q, data.xmat[link7].reshape(3, 3).copy()
 
 
@@ -217,7 +221,8 @@ class PandaArm:
             limit = c.force_limit if k < 3 else c.torque_limit
             kp = c.kp_translation if k < 3 else c.kp_rotation  # (kv: set per control step)
             _servo(spec, f"{p}/task{k}", f"{p}/task{k}", mujoco.mjtTrn.mjTRN_TENDON, kp, 0.0, limit)
-        spindle_kv = 2 * np.sqrt(c.spindle_kp * 0.005)
+        # critical for the spindle with what it carries (the floating gripper's yaw counts the same)
+        spindle_kv = 2 * np.sqrt(c.spindle_kp * (0.005 + self.held_mass * 0.1**2))
         _servo(
             spec,
             f"{p}/spindle",
@@ -364,13 +369,14 @@ class PandaArm:
         )
 
     def velocity(self, data: mujoco.MjData) -> np.ndarray:
-        """The tool centre point's linear velocity (m/s, world) and the hand's angular velocity (rad/s,
-        world), the spindle's rate added about z."""
-        self._refresh(data)
-        v = self._jacp @ data.qvel
-        w = self._jacr @ data.qvel
-        w[2] += data.qvel[self._spindle_d]
-        return np.concatenate([v, w])
+        """The tool centre point's linear velocity (m/s, world) and the spindle's angular velocity (rad/s,
+        world: the hand's and the spindle's turn about its own axis), from the kinematics the pose is read
+        from (nothing in ``data`` is recomputed)."""
+        model = self._model
+        R = data.xmat[self._spindle].reshape(3, 3)
+        jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+        mujoco.mj_jac(model, data, jacp, jacr, data.xpos[self._spindle] + R @ self.tip, self._spindle)
+        return np.concatenate([jacp @ data.qvel, jacr @ data.qvel])
 
     def joint_state(self, data: mujoco.MjData) -> np.ndarray:
         """The arm's joint angles (rad) and rates (rad/s): the observation's ``joint_positions`` and

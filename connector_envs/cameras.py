@@ -54,7 +54,10 @@ class ImageSettings:
     def __post_init__(self) -> None:
         if self.obs_mode not in OBS_MODES:
             raise ValueError(f"obs_mode must be one of {', '.join(OBS_MODES)}; got {self.obs_mode!r}")
-        cams = (self.cameras,) if isinstance(self.cameras, str) else tuple(self.cameras)
+        try:
+            cams = (self.cameras,) if isinstance(self.cameras, str) else tuple(self.cameras)
+        except TypeError:
+            cams = ()  # not a name nor a sequence of them: refused below
         unknown = [c for c in cams if c not in CAMERAS]
         if unknown or not cams or len(set(cams)) != len(cams):
             raise ValueError(
@@ -123,13 +126,17 @@ class ObservationCameras:
     """Renders the cameras of :class:`ImageSettings` into an observation dict (one renderer, made on first
     use). ``wrist`` is the id of the gripper's camera, ``extent`` the task's size (m)."""
 
-    def __init__(self, model: mujoco.MjModel, settings: ImageSettings, wrist: int, extent: float):
+    def __init__(
+        self, model: mujoco.MjModel, settings: ImageSettings, wrist: int, extent: float, near: bool = True
+    ):
         self.model, self.settings = model, settings
         self.ids = {"wrist": wrist, "scene": model.camera(SCENE_CAMERA).id}
         self.extent = extent
         # MuJoCo's near plane is a fraction of the model's extent, which the parking lot makes metres: the
-        # wrist camera, centimetres from the part, would see through it. 2 mm from the lens instead.
-        model.vis.map.znear = min(model.vis.map.znear, NEAR_PLANE / max(model.stat.extent, 1e-6))
+        # wrist camera, centimetres from the part, would see through it. 2 mm from the lens instead (only
+        # where these cameras draw: ``near``; a far view keeps the depth precision of the default).
+        if near:
+            model.vis.map.znear = min(model.vis.map.znear, NEAR_PLANE / max(model.stat.extent, 1e-6))
         self._renderer: mujoco.Renderer | None = None
 
     def aim(

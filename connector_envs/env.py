@@ -22,7 +22,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .arm import PandaArm
-from .cameras import CAMERAS, ImageSettings, ObservationCameras
+from .cameras import CAMERAS, SCENE_CAMERA, ImageSettings, ObservationCameras
 from .config import DISTANCE_WEIGHT, RENDER_MODES, EnvConfig
 from .contract import (
     ACTION_SCALE,
@@ -218,7 +218,7 @@ class AssemblyEnv(gym.Env):
         force_drift: float | None = None,
         latency: int | None = None,
         obs_mode: str = "state",
-        cameras: Sequence[str] = CAMERAS,
+        cameras: str | Sequence[str] = CAMERAS,
         image_width: int = 64,
         image_height: int = 64,
         robot: str | None = None,
@@ -265,7 +265,7 @@ class AssemblyEnv(gym.Env):
             **self._protocol.settings(),
         )
         self.config.check_operation(len(self._ops))
-        self.images = ImageSettings(obs_mode, tuple(cameras), image_width, image_height)
+        self.images = ImageSettings(obs_mode, cameras, image_width, image_height)
         display = has_display()
         if self.config.render_mode == "human" and not display:
             raise NoDisplayError(
@@ -328,7 +328,9 @@ class AssemblyEnv(gym.Env):
         self.observation_space = self.images.space(self.state_space)
         # aimed at every operation whatever obs_mode (render_mode may use them); they render only for images
         wrist = self.model.camera(self.gripper.wrist_camera).id
-        self._cameras = ObservationCameras(self.model, self.images, wrist, extent)
+        close = {wrist, self.model.camera(SCENE_CAMERA).id}
+        near = self.images.images or self._camera(cfg.camera_name, cfg.camera_id) in close
+        self._cameras = ObservationCameras(self.model, self.images, wrist, extent, near)
         self.observation_structure = {name: size for name, (size, _) in observation_fields(arm).items()}
         self._noise_std = noise_std(cfg.sensor_noise, arm)
         self._noise_rng = np.random.default_rng(0)
@@ -608,7 +610,8 @@ class AssemblyEnv(gym.Env):
         if not self.images.images:
             return state
         images = self._cameras.observe(self.data) if not self._unstable else self._cameras.blank()
-        return {"state": state, **images} if self.images.with_state else images
+        observed = {"state": state, **images}
+        return {key: observed[key] for key in self.observation_space.spaces}  # the space's order
 
     def _info(self, terms: dict[str, float], errors: tuple[float, float] | None = None) -> dict[str, Any]:
         plan, states = self._plan(self._k), self._mechanics.states

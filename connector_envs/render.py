@@ -173,6 +173,7 @@ def force_panel(forces: np.ndarray, upto: int, height: int) -> np.ndarray:
     w, h = int(0.8 * height), height
     panel = Image.new("RGB", (w, h), (250, 250, 250))
     draw = ImageDraw.Draw(panel)
+    forces = np.nan_to_num(forces, nan=0.0, posinf=0.0, neginf=0.0)  # a faulted step's reading
     lateral, axial = np.linalg.norm(forces[:, :2], axis=1), forces[:, 2]
     top = max(float(np.abs(axial).max()), float(lateral.max()), 1.0)
     left, right, y0, y1 = 8, w - 8, 24, h - 20

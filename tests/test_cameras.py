@@ -106,8 +106,12 @@ def test_bad_image_arguments_name_the_valid_values():
         AssemblyEnv("plane", operation=0, obs_mode="rgb", cameras=["top"])
     with pytest.raises(ValueError, match="wrist, scene"):
         AssemblyEnv("plane", operation=0, obs_mode="rgb", cameras=[])
+    with pytest.raises(ValueError, match="wrist, scene"):
+        AssemblyEnv("plane", operation=0, obs_mode="rgb", cameras=None)
     with pytest.raises(ValueError, match="image_width"):
         AssemblyEnv("plane", operation=0, obs_mode="rgb", image_width=0)
+    one = AssemblyEnv("plane", operation=0, obs_mode="rgb", cameras="wrist")  # one name, not its letters
+    assert list(one.observation_space.spaces) == ["wrist_rgb"]
 
 
 def test_image_modes_pass_the_checker_and_vectorise():
@@ -139,6 +143,9 @@ def test_a_faulted_step_observes_blank_images():
     assert truncated and info["sim_unstable"]
     assert env.observation_space.contains(obs)
     assert not obs["wrist_rgb"].any() and not obs["state"].any()
+    assert list(obs) == list(env.observation_space.spaces)  # a faulted step's keys in the space's order
+    obs, _ = env.reset(seed=1)
+    assert list(obs) == list(env.observation_space.spaces)  # and an ordinary one's
 
 
 def test_an_image_policy_is_not_a_leaderboard_strategy(tmp_path):
