@@ -155,10 +155,9 @@ class PandaArm:
     prefix = "panda"
     name = "panda"
 
-    def __init__(self, config: ArmConfig | None = None, held_mass: float = 1.0, visual_scale: float = 1.0):
+    def __init__(self, config: ArmConfig | None = None, held_mass: float = 1.0):
         self.config = config or ArmConfig()
         self.held_mass = held_mass
-        self.visual_scale = visual_scale
         self.tip = np.zeros(3)  # the tool centre point in the spindle's frame (set by place)
 
     # ---- model building ----------------------------------------------------------------------------
@@ -263,8 +262,8 @@ class PandaArm:
         self._kp = np.array([c.kp_translation] * 3 + [c.kp_rotation] * 3)
         self._lag = np.array([c.lag_translation] * 3 + [c.lag_tilt] * 3)
         self._jacp, self._jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
-        self._target = Pose.identity()
-        self._hand_target = np.eye(3)
+        self._target = np.zeros(3)  # where the tool centre point is driven (world)
+        self._hand_target = np.eye(3)  # the hand's target orientation (world)
 
     def place(self, data: mujoco.MjData, position: np.ndarray, yaw: float = 0.0, reach: float = 0.0) -> None:
         """Put the tool centre point at ``position`` with the tool axis vertical, the hand ``reach`` above
@@ -283,7 +282,7 @@ class PandaArm:
         data.ctrl[self._spin_act] = yaw
         data.ctrl[self._posture] = self._q0
         mujoco.mj_kinematics(model, data)
-        self._target = Pose(np.eye(3), np.asarray(position, float).copy())
+        self._target = np.array(position, dtype=float)
         self._hand_target = data.xmat[self._hand].reshape(3, 3).copy()
         self._linearise(data)
 
@@ -293,11 +292,10 @@ class PandaArm:
         move = np.zeros(3)
         for a in axes:
             move[a] = delta[a]
-        self._refresh(data)
-        J = np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
+        _, J = self._refresh(data)
         dq = J.T @ np.linalg.solve(J @ J.T + 1e-9 * np.eye(6), np.concatenate([move, np.zeros(3)]))
         data.qpos[self._qadr] += dq
-        self._target = Pose(self._target.R, self._target.t + move)
+        self._target = self._target + move
         mujoco.mj_kinematics(self._model, data)
         self._linearise(data)
 
@@ -310,14 +308,15 @@ class PandaArm:
         target = data.ctrl[self._spin_act] + delta[5]
         data.ctrl[self._spin_act] = np.clip(target, spin - c.lag_yaw, spin + c.lag_yaw)
         tilt = np.array([delta[3], delta[4], 0.0])
-        turn = Pose.identity().R if not tilt.any() else _exp(tilt)
-        self._target = Pose(self._target.R, self._target.t + delta[:3])
-        self._hand_target = turn @ self._hand_target
+        self._target = self._target + delta[:3]
+        if tilt.any():
+            self._hand_target = _exp(tilt) @ self._hand_target
         self._linearise(data)
 
     # ---- the controller --------------------------------------------------------------------------------
-    def _refresh(self, data: mujoco.MjData) -> np.ndarray:
-        """Kinematics and the Jacobian at the tool centre point now; returns that point (world)."""
+    def _refresh(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """Kinematics and the Jacobian at the tool centre point now: that point (world) and the 6 x 7
+        task Jacobian over the arm's joints (the point's translation, the hand's rotation)."""
         model = self._model
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
@@ -325,19 +324,18 @@ class PandaArm:
         tcp = data.xpos[self._spindle] + R @ self.tip
         mujoco.mj_jac(model, data, self._jacp, self._jacr, tcp, self._spindle)
         mujoco.mj_jacBody(model, data, np.zeros((3, model.nv)), self._jacr, self._hand)
-        return tcp
+        return tcp, np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
 
     def _linearise(self, data: mujoco.MjData) -> None:
         """Set the tendons to ``J`` at the current posture, the setpoints to the clamped errors and the
         damping to the task-space inertia's critical value."""
         model, c = self._model, self.config
-        tcp = self._refresh(data)
-        J = np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
+        tcp, J = self._refresh(data)
         q = data.qpos[self._qadr]
         hand_R = data.xmat[self._hand].reshape(3, 3)
-        error = np.concatenate([self._target.t - tcp, rotation_vector(self._hand_target @ hand_R.T)])
+        error = np.concatenate([self._target - tcp, rotation_vector(self._hand_target @ hand_R.T)])
         clamped = np.clip(error, -self._lag, self._lag)
-        self._target = Pose(self._target.R, tcp + clamped[:3])
+        self._target = tcp + clamped[:3]
         if np.any(clamped[3:] != error[3:]):
             self._hand_target = _exp(clamped[3:]) @ hand_R
         for k in range(6):

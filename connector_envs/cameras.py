@@ -200,14 +200,6 @@ class ObservationCameras:
                 out[f"{cam}_depth"] = np.clip(depth, 0.0, DEPTH_FAR).astype(np.float32)[..., None]
         return out
 
-    def blank(self) -> dict[str, np.ndarray]:
-        """All-zero images: the observation of a step the simulator faulted on."""
-        return {
-            k: np.zeros(v.shape, v.dtype)
-            for k, v in self.settings.space(spaces.Box(0, 1, (1,))).spaces.items()  # type: ignore[attr-defined]
-            if k != "state"
-        }
-
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()

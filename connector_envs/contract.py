@@ -69,10 +69,6 @@ def _layout() -> ObservationLayout:
 #: The observation layout: ``obs[OBS.believed_error]``, ``obs[OBS.screw_engaged]``, ...
 OBS = _layout()
 OBS_SIZE = OBS.size
-#: Per-element bounds of the observation.
-OBS_BOUND = np.concatenate(
-    [np.full(size, bound, dtype=np.float32) for size, bound in OBSERVATION_FIELDS.values()]
-)
 #: Standard deviation of the sensor noise per observation field at ``sensor_noise=1`` (flags are exact).
 #: Wrench: the signal noise of a Robotiq FT 300-S wrist sensor as its maker publishes it (0.1 N, 0.005 N m;
 #: check the current datasheet before quoting); proprioception: a UR-class arm's encoders (10 um of flange
@@ -84,10 +80,6 @@ SENSOR_NOISE: dict[str, tuple[float, ...]] = {
     "torque": (0.005,),
     "velocity": (1e-3, 1e-3, 1e-3, 0.01, 0.01, 0.01),
 }
-#: ``env.observation_structure``: name -> size, in order (as Gymnasium's MuJoCo envs).
-OBSERVATION_STRUCTURE = {name: size for name, (size, _) in OBSERVATION_FIELDS.items()}
-
-
 #: The fields an arm adds after the contract's (``robot="panda"``): its joints' angles (rad) and rates
 #: (rad/s), read by name from ``env.observation_structure``; its encoders' noise (0.1 mrad, 1 mrad/s).
 ARM_OBSERVATION_FIELDS: dict[str, tuple[int, float]] = {
@@ -106,6 +98,17 @@ def observation_bound(arm: bool = False) -> np.ndarray:
     """Per-element bounds of the observation (:data:`OBS_BOUND`, an arm's fields after)."""
     fields = observation_fields(arm)
     return np.concatenate([np.full(size, bound, dtype=np.float32) for size, bound in fields.values()])
+
+
+def observation_structure(arm: bool = False) -> dict[str, int]:
+    """``env.observation_structure``: name -> size, in order (as Gymnasium's MuJoCo envs)."""
+    return {name: size for name, (size, _) in observation_fields(arm).items()}
+
+
+#: Per-element bounds of the contract's observation.
+OBS_BOUND = observation_bound()
+#: The contract's ``env.observation_structure``.
+OBSERVATION_STRUCTURE = observation_structure()
 
 
 def noise_std(scale: float = 1.0, arm: bool = False) -> np.ndarray:

@@ -31,7 +31,7 @@ from .contract import (
     OP_TYPES,
     noise_std,
     observation_bound,
-    observation_fields,
+    observation_structure,
 )
 from .faults import detect_fault
 from .geometry import Pose, quat, rotation_vector, yaw
@@ -290,7 +290,7 @@ class AssemblyEnv(gym.Env):
         self.gripper: FloatingGripper | PandaArm = (
             FloatingGripper(GripperConfig(), held_mass=heaviest, visual_scale=scale)
             if robot == "floating"
-            else PandaArm(held_mass=heaviest, visual_scale=scale)
+            else PandaArm(held_mass=heaviest)
         )
         # A single-operation episode simulates only what the operation touches, its fixed component static
         # unless asked otherwise (see build_model).
@@ -327,18 +327,17 @@ class AssemblyEnv(gym.Env):
         self.state_space = spaces.Box(-self._bound, self._bound, dtype=np.float32)
         self.observation_space = self.images.space(self.state_space)
         # aimed at every operation whatever obs_mode (render_mode may use them); they render only for images
+        self.camera = self._camera(cfg.camera_name, cfg.camera_id)
         wrist = self.model.camera(self.gripper.wrist_camera).id
-        close = {wrist, self.model.camera(SCENE_CAMERA).id}
-        near = self.images.images or self._camera(cfg.camera_name, cfg.camera_id) in close
+        near = self.images.images or self.camera in {wrist, self.model.camera(SCENE_CAMERA).id}
         self._cameras = ObservationCameras(self.model, self.images, wrist, extent, near)
-        self.observation_structure = {name: size for name, (size, _) in observation_fields(arm).items()}
+        self.observation_structure = observation_structure(arm)
         self._noise_std = noise_std(cfg.sensor_noise, arm)
         self._noise_rng = np.random.default_rng(0)
         self._bias, self._drift = np.zeros(self._bound.size), np.zeros(self._bound.size)  # per episode
         self._sensor_errors = bool(cfg.force_bias or cfg.torque_bias or cfg.force_drift)
         self._sensed: collections.deque[np.ndarray] = collections.deque(maxlen=cfg.latency + 1)
         self._elapsed = 0  # control steps since reset (the drift's clock)
-        self.camera = self._camera(cfg.camera_name, cfg.camera_id)
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
         self._k = 0 if self.operation is None else self.operation
@@ -609,9 +608,13 @@ class AssemblyEnv(gym.Env):
             state = np.zeros(self._bound.size, dtype=np.float32)
         if not self.images.images:
             return state
-        images = self._cameras.observe(self.data) if not self._unstable else self._cameras.blank()
-        observed = {"state": state, **images}
-        return {key: observed[key] for key in self.observation_space.spaces}  # the space's order
+        entries = self.observation_space.spaces  # type: ignore[attr-defined]
+        if self._unstable:  # a faulted step sees nothing: blank images
+            observed = {k: np.zeros(v.shape, v.dtype) for k, v in entries.items()}
+        else:
+            observed = self._cameras.observe(self.data)
+        observed["state"] = state
+        return {key: observed[key] for key in entries}  # the space's order
 
     def _info(self, terms: dict[str, float], errors: tuple[float, float] | None = None) -> dict[str, Any]:
         plan, states = self._plan(self._k), self._mechanics.states
