@@ -152,6 +152,13 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
         print(f"kept {kept} current records in {out}/trials.jsonl; moved {moved} lines to trials.stale.jsonl")
         if not args.report_only:
             return 0
+    if args.reveal:
+        from .benchmark.leaderboard import reveal_pending
+
+        print(f"revealed seal {reveal_pending(out)} in {out}/settings.json")
+        return 0
+    if args.time_limit is not None and not args.time_limit >= 0:
+        raise ValueError(f"--time-limit must be >= 0 minutes, got {args.time_limit}")
     chosen = settings_for(
         out,
         tasks=[_task_name(t) for t in args.tasks] if args.tasks else None,
@@ -196,8 +203,11 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
         reuse=args.reuse,
         isolate=not args.in_process,
         trial_timeout=args.trial_timeout,
+        time_limit=None if args.time_limit is None else 60 * args.time_limit,
     )
     print()
+    if board["settings"]["missing"] and not args.report_only:
+        print(f"stopped at the time limit: {board['settings']['missing']} trials left for a later run")
     if assembly:
         from .benchmark.assembly import assembly_markdown
 
@@ -668,6 +678,20 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="run nothing: keep only the current records in --out/trials.jsonl (each trial once, this simulation "
         "and strategy version), moving the rest to trials.stale.jsonl; with --report-only, then rebuild the tables",
+    )
+    lb.add_argument(
+        "--time-limit",
+        type=float,
+        metavar="MINUTES",
+        help="start no new operation after this many minutes; a sealed run then reveals its secret, so the "
+        "trials run so far can be reproduced anywhere, and a later run into --out runs the rest under a new "
+        "one (for a run that continues on another machine: a pending secret stays on the machine that ran it)",
+    )
+    lb.add_argument(
+        "--reveal",
+        action="store_true",
+        help="run nothing: reveal the pending secret of an interrupted sealed run into --out (killed, or "
+        "stopped without --time-limit), so its trials can be reproduced; the rest run under a new secret",
     )
     lb.add_argument(
         "--reference",

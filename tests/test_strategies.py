@@ -75,18 +75,23 @@ def test_strategies_only_ever_see_public_info(name, monkeypatch):
         return spies[-1]
 
     monkeypatch.setattr(runner, "make_strategy", make)
-    record = run_trial(TrialKey("plane", 0, name, 10_000))
+    record = run_trial(TrialKey("plane", 0, name, 0), isolate=False)  # in-process: the spy is the strategy
     assert record.steps > 0
-    assert all(set(seen) <= set(PUBLIC_INFO) for spy in spies for seen in spy.seen)
+    # the spy must have watched every step (an isolated run never called it: all() over nothing passed)
+    assert len(spies) == 1 and len(spies[0].seen) == record.steps + 1  # reset's info, then each step's
+    assert all(set(seen) <= set(PUBLIC_INFO) for seen in spies[0].seen)
 
 
-def test_hybrid_succeeds_at_least_as_often_as_grid_on_a_dowel_insertion():
-    seeds = range(10_000, 10_006)
-    rates = {}
-    for name in ("grid", "hybrid"):
-        rates[name] = np.mean([run_trial(TrialKey("plane", 1, name, s)).success for s in seeds])
-    assert rates["hybrid"] >= rates["grid"]
-    assert rates["grid"] > 0  # the search does find holes
+def test_hybrid_finds_the_planes_landing_gear_tenon_more_often_than_grid():
+    # the paper-level operation where the two differ most (committed full protocol: 0.95 vs 0.75); on
+    # tuning seeds 0-29 the Hybrid succeeds 29 times, the Grid 23
+    seeds = range(30)
+    wins = {
+        n: sum(run_trial(TrialKey("plane", 11, n, s), isolate=False).success for s in seeds)
+        for n in ("grid", "hybrid")
+    }
+    assert wins["grid"] > 0  # the search does find the mortise
+    assert wins["hybrid"] >= wins["grid"] + 4
 
 
 def test_interrupted_leaderboard_resumes_to_the_same_trials(tmp_path):

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import inspect
 import json
+import time
 import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -24,10 +25,10 @@ from ..registry import TASKS
 from ..strategies.isolated import TRIAL_TIMEOUT, probe_strategy
 from ..strategies.sandbox import protect_runner, restore_runner
 from .assembly import aggregate_assembly, write_assembly_outputs
-from .records import TrialRecord, is_current, load_records, model_fingerprint
+from .records import TrialKey, TrialRecord, is_current, load_records, model_fingerprint
 from .report import aggregate, write_outputs
 from .runner import BACKENDS, batches_of, check_strategy_names, run_batches, trial_keys
-from .seal import forget_pending, pending_secret
+from .seal import forget_pending, peek_pending, pending_secret
 from .seeds import FIRST_LEADERBOARD_SEED, seal_id
 from .signing import folder_key
 from .store import copy_records, exclusive, repair
@@ -55,6 +56,7 @@ def run_leaderboard(
     trial_timeout: float = TRIAL_TIMEOUT,
     protocol: str | Protocol | Mapping[str, Any] | None = None,
     track: str = "operations",
+    time_limit: float | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) the protocol and write the aggregates; returns the leaderboard dictionary.
 
@@ -88,6 +90,11 @@ def run_leaderboard(
         track: ``"operations"`` (each operation an episode of its own: the paper's protocol; ``trials`` per
             operation) or ``"assembly"`` (each task's whole assembly as one episode, :mod:`.assembly`;
             ``trials`` per task; tables in ``assembly.{json,md,png}``).
+        time_limit: Seconds after which no new operation is started (those started finish, every strategy
+            of an operation under one seal); then a sealed run reveals its secret as a complete one does, so
+            the trials run so far can be reproduced anywhere, and a later run into ``out`` runs the rest
+            under a new secret. For a run that has to continue on another machine (a pending secret lives
+            only on the machine that ran its trials). ``settings["missing"]`` counts what is left.
 
     Raises:
         FileNotFoundError: a ``reuse`` file does not exist (before anything is written), or
@@ -113,6 +120,8 @@ def run_leaderboard(
         raise ValueError(f"seeds must be one of {', '.join(SEED_MODES)}, got {seeds!r}")
     if not trial_timeout > 0:
         raise ValueError(f"trial_timeout must be > 0 s, got {trial_timeout!r}")
+    if time_limit is not None and not time_limit >= 0:
+        raise ValueError(f"time_limit must be >= 0 s, got {time_limit!r}")
     for source in reuse:
         if not Path(source).is_file():
             raise FileNotFoundError(f"no trial records to reuse at {source}")
@@ -125,9 +134,12 @@ def run_leaderboard(
     models = {s: model_fingerprint(s) for s in strategies}  # a retrained policy's old records do not count
     saved = _saved_settings(out)
     spent = set(saved.get("seals") or {})
+    # a sealed record counts only where someone can reproduce it: its secret revealed, or pending here
+    pending = peek_pending(out, spent) if seeds == "sealed" else None
+    known = spent | ({seal_id(pending)} if pending is not None else set())
 
     def current(r: TrialRecord) -> bool:
-        sealed_ok = bool(r.seal) if seeds == "sealed" else not r.seal
+        sealed_ok = r.seal in known if seeds == "sealed" else not r.seal
         return r.key in wanted and r.protocol_id == proto.sha and sealed_ok and is_current(r, models)
 
     secret: bytes | None = None
@@ -137,9 +149,22 @@ def run_leaderboard(
         assert key is not None  # create=True makes one
         existing = repair(path, problems)
         done = {r.key for r in existing if current(r)}
+        lost = sorted({r.seal for r in existing if seeds == "sealed" and r.seal and r.seal not in known})
+        if lost:
+            n_lost = sum(r.seal in lost for r in existing)
+            warnings.warn(
+                f"{path}: {n_lost} records under seals {', '.join(lost)} whose secret is neither revealed nor "
+                "pending on this machine (lost with the machine that ran them?): they cannot be reproduced, "
+                "so they are not counted and their trials run again",
+                stacklevel=2,
+            )
         todo = [k for k in keys if k not in done]
+        if not report_only:  # what kind of run this folder holds, before any trial (a resume reads it)
+            saved.update(seeds=seeds, protocol=proto.record(), track=track)
+            _write_settings(out, saved)
         if seeds == "sealed" and todo and not report_only:
             secret = pending_secret(out, spent)
+            known.add(seal_id(secret))
         copied = copy_records(
             reuse, path, set(todo), proto.sha, models, seal="" if seeds == "public" else seal_id(secret)
         )
@@ -152,6 +177,7 @@ def run_leaderboard(
                 probe_strategy(name)  # a strategy that cannot even be constructed stops the run here
         bar = tqdm(total=len(todo), desc="trials", disable=not progress, smoothing=0.05)
         previous = protect_runner() if todo else None
+        stop_before = None if time_limit is None else _stop_at_an_operation(time.monotonic() + time_limit)
         try:
             with path.open("a") as sink:
 
@@ -171,15 +197,20 @@ def run_leaderboard(
                     secret,
                     trial_timeout,
                     lock_fd,
+                    stop_before,
                 )
         finally:
             restore_runner(previous)
             bar.close()
-        records = [r for r in load_records(path) if current(r)]
-        if secret is not None:  # complete: reveal the secret, so that every trial can be reproduced
-            saved.setdefault("seals", {})[seal_id(secret)] = secret.hex()
-            _write_settings(out, saved)
-            forget_pending(out)
+        records, counted = [], set()
+        for r in load_records(path):  # the first current record of each trial
+            if current(r) and r.key not in counted:
+                counted.add(r.key)
+                records.append(r)
+        if not report_only:
+            missing = len(wanted - counted)
+        if secret is not None:  # complete, or stopped cleanly: reveal it, so every trial can be reproduced
+            _reveal(out, saved, secret)
     if problems:
         warnings.warn(f"{path}: {len(problems)} lines rejected (not counted): {problems[0]}", stacklevel=2)
     if report_only and not records:
@@ -208,6 +239,51 @@ def run_leaderboard(
     return board
 
 
+def _reveal(out: Path, saved: dict[str, Any], secret: bytes) -> None:
+    """Write ``secret`` into ``out``'s settings (``seals``: id -> hex) and forget its pending file: spent."""
+    saved.setdefault("seals", {})[seal_id(secret)] = secret.hex()
+    _write_settings(out, saved)
+    forget_pending(out)
+
+
+def reveal_pending(out: Path) -> str:
+    """Reveal the pending secret of an interrupted sealed run into ``out`` (killed, or stopped without
+    ``time_limit``), so that the trials it ran can be reproduced anywhere; a later run into ``out`` runs the
+    rest under a new secret. Returns the revealed seal's id.
+
+    Raises:
+        FileNotFoundError: this machine holds no pending secret for ``out`` (it is revealed already, or it
+            was kept on the machine that ran the trials).
+    """
+    with exclusive(out):  # never under a run that is still drawing on the secret
+        saved = _saved_settings(out)
+        secret = peek_pending(out, set(saved.get("seals") or {}))
+        if secret is None:
+            raise FileNotFoundError(
+                f"no pending secret for {out} on this machine: its runs are revealed already, or their secret "
+                "stayed on the machine that ran them"
+            )
+        _reveal(out, saved, secret)
+    return seal_id(secret)
+
+
+def _stop_at_an_operation(deadline: float) -> Any:
+    """A ``stop_before`` for :func:`run_batches`: past ``deadline`` (monotonic s), stop before the first batch
+    of the next operation, so that every strategy of an operation ran under one seal (they stay paired)."""
+    started: list[tuple[str, int]] = []
+
+    def stop_before(batch: list[TrialKey]) -> bool:
+        where = (batch[0].task, batch[0].operation)
+        if started and where == started[-1]:
+            return False
+        if time.monotonic() >= deadline:
+            return True
+        started.append(where)
+        return False
+
+    return stop_before
+
+
 def seed_mode(out: Path) -> str:
     """The seed mode of the folder ``out``: what its ``settings.json`` says; ``"public"`` for a folder made
     before runs were sealed (settings without the mode, or records without settings); ``"sealed"`` for a new
@@ -216,7 +292,10 @@ def seed_mode(out: Path) -> str:
     if "seeds" in saved:
         return str(saved["seeds"])
     records = out / "trials.jsonl"
-    return "public" if saved or (records.is_file() and records.stat().st_size) else "sealed"
+    if not (records.is_file() and records.stat().st_size):
+        return "public" if saved else "sealed"
+    # records without the mode: an interrupted run of a version that wrote its settings only at the end
+    return "sealed" if any(r.seal for r in load_records(records)) else "public"
 
 
 def _saved_settings(out: Path) -> dict[str, Any]:

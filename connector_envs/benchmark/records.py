@@ -234,13 +234,18 @@ def parse_records(
     lines: list[str], key: bytes | None, problems: list[str] | None = None
 ) -> list[TrialRecord]:
     """The valid records among JSON lines (signed with ``key``), the first of each (trial, protocol,
-    model, simulation); ``problems`` (when given) collects ``line N: why`` for each line that is no record."""
+    model, simulation, seal: a trial under another seal is another trial); ``problems`` (when given)
+    collects ``line N: why`` for each line that is no record."""
     out, seen = [], set()
     for n, line in enumerate(lines, 1):
         record, why = check_record(line, key)
         if record is None and problems is not None:
             problems.append(f"line {n}: {why}")
-        version = (record.key, record.protocol_id, record.model_sha, record.sim_version) if record else None
+        version = (
+            (record.key, record.protocol_id, record.model_sha, record.sim_version, record.seal)
+            if record
+            else None
+        )
         if record is None or version in seen:
             continue
         seen.add(version)
@@ -308,7 +313,7 @@ def compact_records(path: Path) -> tuple[int, int]:
         record, _ = check_record(line, key)
         if record is not None and record.strategy not in fingerprints:
             fingerprints[record.strategy] = model_fingerprint(record.strategy)
-        version = (record.key, record.protocol_id) if record else None
+        version = (record.key, record.protocol_id, record.seal) if record else None
         if record is not None and version not in seen and is_current(record, fingerprints):
             seen.add(version)
             kept.append(line)

@@ -4,7 +4,9 @@ and batches of them on a process pool, a thread pool or Ray."""
 from __future__ import annotations
 
 import os
+import threading
 import time
+from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -59,14 +61,15 @@ def check_strategy_names(names: Sequence[str]) -> None:
                 raise ValueError(f"{path} is not a model file (not a zip archive: corrupt or cut short?)")
 
 
-_ENVS: dict[tuple[str, int, str, int], Any] = {}  # (task, operation, protocol hash, slot) -> env
+_ENVS: dict[tuple[str, int, str, int, int], Any] = {}  # (task, operation, protocol hash, slot, thread) -> env
 
 
 def env_for(key: TrialKey, protocol: Protocol, slot: int = 0) -> Any:
     """The env of ``key``'s operation (its whole assembly on the assembly track) under ``protocol``, behind
-    :class:`~connector_envs.strategies.HideGroundTruth`: one per operation, worker and ``slot`` (trials in
-    flight together each need their own; building a model costs ~50 ms)."""
-    cache = (key.task, key.operation, protocol.sha, slot)
+    :class:`~connector_envs.strategies.HideGroundTruth`: one per operation, worker thread and ``slot`` (trials
+    in flight together each need their own, and two threads of the thread backend must never step one
+    MuJoCo data; building a model costs ~50 ms)."""
+    cache = (key.task, key.operation, protocol.sha, slot, threading.get_ident())
     if cache not in _ENVS:
         operation = None if key.operation == ASSEMBLY else key.operation
         _ENVS[cache] = HideGroundTruth(AssemblyEnv(key.task, operation=operation, protocol=protocol))
@@ -251,42 +254,94 @@ def run_batches(
     secret: bytes | None = None,
     trial_timeout: float = TRIAL_TIMEOUT,
     lock_fd: int | None = None,
-) -> None:
-    """Run every batch and hand each batch's records to ``write`` (in order for the pools). A pool whose
-    worker died is replaced and the unfinished batches resubmitted (:data:`POOL_RETRIES` times)."""
+    stop_before: Callable[[list[TrialKey]], bool] | None = None,
+) -> bool:
+    """Run the batches and hand each batch's records to ``write`` (in order for the pools). A pool whose
+    worker died is replaced and the unfinished batches resubmitted (:data:`POOL_RETRIES` times).
+
+    ``stop_before`` is asked once per batch, in order, before it is started: once it says True, that batch
+    and the rest are not run (those started finish and are written). Batches are started a few at a time
+    (twice the workers), so a stop takes effect within a batch or two. Returns whether every batch ran."""
     args = (protocol, isolate, secret, trial_timeout)
+    approve = _Approval(batches, stop_before)
+    window = 2 * max(1, workers)
     if backend == "ray":
-        _run_ray(batches, workers, write, args)
-    elif workers == 1:
-        for b in batches:
+        return _run_ray(approve, window, workers, write, args)
+    if workers == 1:
+        while (b := approve.next()) is not None:
             write(run_batch(b, *args))
-    else:
-        if backend == "thread" and isolate:
-            raise ValueError("--backend thread runs strategies in-process: pass isolate=False (--in-process)")
-        pending = list(batches)
-        for attempt in range(POOL_RETRIES + 1):
-            if backend == "process":
-                pool: Any = ProcessPoolExecutor(workers, initializer=_worker_init, initargs=(lock_fd,))
-            else:
-                pool = ThreadPoolExecutor(max_workers=workers)
-            with pool:
-                futures: list[Future[list[TrialRecord]]] = [pool.submit(run_batch, b, *args) for b in pending]
-                try:
-                    for f in futures:
-                        write(f.result())
-                        pending.pop(0)
-                    return
-                except BrokenProcessPool:
-                    if attempt == POOL_RETRIES:
-                        raise
-                    import warnings
+            approve.done()
+        return not approve.stopped
+    if backend == "thread" and isolate:
+        raise ValueError("--backend thread runs strategies in-process: pass isolate=False (--in-process)")
+    for attempt in range(POOL_RETRIES + 1):
+        if backend == "process":
+            pool: Any = ProcessPoolExecutor(workers, initializer=_worker_init, initargs=(lock_fd,))
+        else:
+            pool = ThreadPoolExecutor(max_workers=workers)
+        with pool:
+            inflight: deque[Future[list[TrialRecord]]] = deque()
+            approve.restart()  # after a dead worker: the approved, unwritten batches again first
+            try:
+                while True:
+                    while len(inflight) < window and (b := approve.next()) is not None:
+                        inflight.append(pool.submit(run_batch, b, *args))
+                    if not inflight:
+                        return not approve.stopped
+                    write(inflight[0].result())
+                    inflight.popleft()
+                    approve.done()
+            except BrokenProcessPool:
+                for f in inflight:
+                    f.cancel()
+                if attempt == POOL_RETRIES:
+                    raise
+                import warnings
 
-                    warnings.warn(
-                        f"a worker process died; {len(pending)} batches run again on a new pool", stacklevel=2
-                    )
+                warnings.warn(
+                    f"a worker process died; {approve.unwritten} batches run again on a new pool",
+                    stacklevel=2,
+                )
+    return not approve.stopped  # pragma: no cover - the last attempt returns or raises
 
 
-def _run_ray(batches: list[list[TrialKey]], workers: int, write: Any, args: tuple[Any, ...]) -> None:
+class _Approval:
+    """The batches in order, each approved by ``stop_before`` once (an approved batch is run even when a dead
+    worker's pool makes it start again); ``stopped`` once it refused one."""
+
+    def __init__(self, batches: list[list[TrialKey]], stop_before: Callable[[list[TrialKey]], bool] | None):
+        self.batches, self.stop_before = batches, stop_before
+        self.written = 0  # batches written, a prefix
+        self.approved = 0  # batches approved, a prefix (>= written)
+        self.started = 0  # batches handed out since the last restart
+        self.stopped = False
+
+    def restart(self) -> None:
+        self.started = self.written
+
+    def next(self) -> list[TrialKey] | None:
+        if self.started < self.approved:  # approved before a pool died: run it without asking again
+            self.started += 1
+            return self.batches[self.started - 1]
+        if self.stopped or self.approved == len(self.batches):
+            return None
+        b = self.batches[self.approved]
+        if self.stop_before is not None and self.stop_before(b):
+            self.stopped = True
+            return None
+        self.approved += 1
+        self.started += 1
+        return b
+
+    def done(self) -> None:
+        self.written += 1
+
+    @property
+    def unwritten(self) -> int:
+        return len(self.batches) - self.written
+
+
+def _run_ray(approve: _Approval, window: int, workers: int, write: Any, args: tuple[Any, ...]) -> bool:
     try:
         import ray
     except ImportError as exc:  # pragma: no cover - depends on the optional extra
@@ -301,10 +356,15 @@ def _run_ray(batches: list[list[TrialKey]], workers: int, write: Any, args: tupl
             log_to_driver=False,
         )
     remote = ray.remote(run_batch)
-    pending = [remote.remote(b, *args) for b in batches]
-    while pending:
+    pending: list[Any] = []
+    while True:
+        while len(pending) < window and (b := approve.next()) is not None:
+            pending.append(remote.remote(b, *args))
+        if not pending:
+            return not approve.stopped
         ready, pending = ray.wait(pending, num_returns=1)
         write(ray.get(ready[0]))
+        approve.done()
 
 
 def default_workers() -> int:

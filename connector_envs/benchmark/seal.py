@@ -10,6 +10,12 @@ rules otherwise, which do not cover that folder). Once the run is complete, the 
 run's ``settings.json`` (``seals``: id -> hex) and the pending file removed: every trial can then be
 reproduced. A revealed secret is spent: a later run into the same folder (more trials, another strategy)
 draws a new one, and only trials of one seal are paired.
+
+The pending file is the only copy of a secret that is not yet revealed, and it lives on the machine that ran
+the trials: a run that has to continue elsewhere (another machine, a fresh container) is first brought to a
+clean stop that reveals what it has run (``--time-limit``, or ``--reveal`` after an interruption); its
+remaining trials then run under a new secret. Records under a seal that is neither revealed nor pending here
+cannot be reproduced by anyone, so they are not counted (their trials run again).
 """
 
 from __future__ import annotations
@@ -32,18 +38,26 @@ def _pending(out: Path) -> Path:
     return state_folder() / f"{name}.secret"
 
 
+def peek_pending(out: Path, spent: set[str]) -> bytes | None:
+    """The pending secret of an earlier, interrupted run into ``out`` on this machine, or None (none, not a
+    secret, or one whose id is in ``spent``: already revealed)."""
+    path = _pending(out)
+    if not path.is_file():
+        return None
+    try:
+        secret = bytes.fromhex(path.read_text().strip())
+    except ValueError:
+        return None
+    return secret if len(secret) == SECRET_BYTES and seal_id(secret) not in spent else None
+
+
 def pending_secret(out: Path, spent: set[str]) -> bytes:
     """The secret of the run into ``out``: the pending one of an earlier, interrupted run, or a new one
     (stored as pending). A pending secret whose id is in ``spent`` (already revealed) is never reused."""
-    path = _pending(out)
-    if path.is_file():
-        try:
-            secret = bytes.fromhex(path.read_text().strip())
-        except ValueError:
-            secret = b""
-        if len(secret) == SECRET_BYTES and seal_id(secret) not in spent:
-            return secret
-    secret = new_secret()
+    secret = peek_pending(out, spent)
+    if secret is not None:
+        return secret
+    secret, path = new_secret(), _pending(out)
     path.parent.mkdir(parents=True, exist_ok=True)
     os.chmod(path.parent, 0o700)
     tmp = path.with_suffix(".tmp")
