@@ -10,6 +10,12 @@ moved. Run from the repository root::
 ``--per-cell`` records are taken per (task, strategy, operation type), the first by seed, so every
 task, strategy and connector type is covered (``--all``: every record); exits 1 when any record differs.
 A success that flips is listed as such: a physics or speed change must explain each one.
+
+Exact reproduction holds on the CPU that made the records. On another CPU a trial can come out the same
+(steps, fastening, success) with errors that differ from the sixth digit on: measured on an AMD EPYC host
+against records made elsewhere, 6 of 32 sampled records (all six screw trials of the sample) did, none
+flipped. So a refactor is checked on one machine against records made there, or against a run of the base
+commit on that machine.
 """
 
 from __future__ import annotations
@@ -31,6 +37,8 @@ from connector_envs.benchmark.seal import secrets_of
 from connector_envs.protocol import get_protocol
 
 FIELDS = ("success", "fastened", "steps", "translation_error", "rotation_error")
+#: What a trial's outcome is, as against its errors' last digits.
+OUTCOME = ("success", "fastened", "steps")
 
 
 def main() -> int:
@@ -71,11 +79,14 @@ def main() -> int:
                 chunksize=4,
             )
         )
-    differ = flipped = 0
+    differ = flipped = outcome_only = 0
     flips = []
     for r, new in zip(sample, rerun, strict=True):
         same = all(math.isclose(getattr(new, f), getattr(r, f), rel_tol=1e-9, abs_tol=1e-12) for f in FIELDS)
         differ += not same
+        # the same trial (steps, fastening, success) with errors that moved in their last digits: what
+        # another CPU's floating point gives (the contact dynamics amplify a rounding difference)
+        outcome_only += not same and all(getattr(new, f) == getattr(r, f) for f in OUTCOME)
         flipped += new.success != r.success
         if new.success != r.success:
             flips.append((r, new))
@@ -90,7 +101,10 @@ def main() -> int:
             )
         )
         print(f"{r.task} op {r.operation} {r.strategy} seed {r.seed}: {mark}")
-    print(f"{len(sample) - differ} of {len(sample)} records reproduced; success flipped in {flipped}")
+    print(
+        f"{len(sample) - differ} of {len(sample)} records reproduced; success flipped in {flipped}; "
+        f"{outcome_only} of the others the same trial (steps, fastening, success) with errors that differ"
+    )
     if args.write:
         write_section(args.write, "validity", summary(args.records, sample, differ, flips))
     return 1 if differ else 0

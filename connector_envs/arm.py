@@ -43,6 +43,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from .contract import SERVO_LAG, SERVO_STIFFNESS
 from .geometry import Pose, rotation_vector
 from .gripper import add_wrench_sensors
 
@@ -133,14 +134,14 @@ def nominal_posture() -> tuple[np.ndarray, np.ndarray]:
 class ArmConfig:
     """Impedance gains and limits (SI units), the floating gripper's where they mean the same."""
 
-    kp_translation: float = 4000.0  # N/m at the tool centre point
+    kp_translation: float = SERVO_STIFFNESS  # N/m at the tool centre point (the contract's)
     #: N m / rad: stiffer than the floating gripper's 300, which holds the part at the attachment; the hand holds it
     #: up to 0.6 m above (a shelf board), where 300 left 0.7 mrad of tilt at seating, 0.2 mm at its centre
     kp_rotation: float = 1000.0
     damping_ratio: float = 1.0
     force_limit: float = 30.0  # N per task-space axis
     torque_limit: float = 5.0  # N m per task-space axis
-    lag_translation: float = 0.004  # m: how far a target may lead the actual pose
+    lag_translation: float = SERVO_LAG  # m: how far a target may lead the actual pose
     lag_tilt: float = 0.08  # rad
     lag_yaw: float = 0.5  # rad, the spindle
     spindle_kp: float = 300.0  # N m / rad

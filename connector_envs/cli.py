@@ -10,10 +10,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .graph import GraphError, load_graph
+from .errors import ConnectorEnvsError
+from .graph import load_graph
 from .protocol import PAPER, PROTOCOLS, SETTINGS, Protocol, get_protocol, parse_settings
-from .strategies.isolated import StrategyError
-from .strategies.policy_files import UnsafePolicyFile
+from .strategies.policy_files import UnsafePolicyFile  # not yet a ConnectorEnvsError
 from .strategies.search import STRATEGIES
 
 
@@ -38,15 +38,9 @@ def _graph_path(value: str) -> Path:
 
 def _task_name(value: str) -> str:
     """A shipped task from its name or Gymnasium id; a task folder as it is."""
-    from .registry import ENV_IDS, TASKS
+    from .registry import task_name
 
-    name = ENV_IDS.get(value, value)
-    if name in TASKS or Path(name).is_dir():
-        return name
-    raise KeyError(
-        f"unknown task {value!r}; valid: {', '.join(TASKS)}, their Gymnasium ids ({', '.join(ENV_IDS)}) "
-        "or a task folder"
-    )
+    return task_name(value)
 
 
 def _graph_cmd(args: argparse.Namespace) -> int:
@@ -138,6 +132,7 @@ def _add_reuse_argument(parser: argparse.ArgumentParser) -> None:
 
 def _leaderboard_cmd(args: argparse.Namespace) -> int:
     from .benchmark import markdown, run_leaderboard
+    from .benchmark.evaluate import estimated_minutes, planned_trials
     from .benchmark.leaderboard import settings_for
 
     out = Path(args.out)
@@ -178,9 +173,8 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     if (chosen["trials"] is not None and chosen["trials"] < 1) or args.workers < 1:
         raise ValueError(f"--trials and --workers must be >= 1, got {chosen['trials']} and {args.workers}")
     if not args.report_only:
-        n = _planned_trials(chosen["tasks"], chosen["strategies"], chosen["trials"], assembly)
-        seconds = sum(ASSEMBLY_SECONDS.get(t, 30.0) for t in chosen["tasks"]) / len(chosen["tasks"])
-        minutes = n * (seconds if assembly else SECONDS_PER_TRIAL) / max(args.workers, 1) / 60
+        n = planned_trials(chosen["tasks"], chosen["strategies"], chosen["trials"], assembly)
+        minutes = estimated_minutes(n, chosen["tasks"], assembly, args.workers)
         print(
             f"plan: protocol {get_protocol(chosen['protocol']).name}; track {chosen['track']}; tasks "
             f"{', '.join(chosen['tasks'])}; strategies {', '.join(chosen['strategies'])}; "
@@ -217,58 +211,10 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     print(markdown(board))
     print(f"wrote {args.out}/leaderboard.{{json,csv,md,png,html}} and {args.out}/trials.jsonl")
     if args.reference:
-        _print_against_reference(board, Path(args.reference), Path(args.out))
+        from .benchmark.evaluate import against_reference
+
+        print(against_reference(board, Path(args.reference), Path(args.out)))
     return 0
-
-
-#: Seconds of one trial per worker, on average over the protocol's operations (make run in a fresh clone, 2
-#: workers, a confined process per trial: 1 060 trials in 416 s; before that isolation 0.41); for the plan's
-#: estimate only.
-SECONDS_PER_TRIAL = 0.78
-
-
-#: Seconds of one assembly-track trial per worker, per task (the scripted strategies at the paper level, 2
-#: workers: the whole scene is simulated, ~4-7 ms a step); for the plan's estimate only.
-ASSEMBLY_SECONDS = {"chair": 25.0, "shoe_shelf": 20.0, "plane": 4.0, "lego_figure": 2.0}
-
-
-def _planned_trials(
-    tasks: Sequence[str], strategies: Sequence[str], trials: int, assembly: bool = False
-) -> int:
-    from .registry import operation_count
-
-    if assembly:
-        return len(tasks) * len(strategies) * trials
-    return sum(operation_count(t) for t in tasks) * len(strategies) * trials
-
-
-def _print_against_reference(board: dict, reference: Path, out: Path) -> None:
-    """This run beside a reference run's tables (``REFERENCE/leaderboard.json``), written to
-    ``OUT/against_reference.md`` too."""
-    import json
-
-    from .benchmark.report import reference_markdown
-
-    path = reference / "leaderboard.json"
-    if not path.is_file():
-        raise FileNotFoundError(f"no leaderboard.json in {reference}: run or check out the reference first")
-    ref = json.loads(path.read_text())
-    mine, theirs = board.get("settings", {}), ref.get("settings", {})
-    same_seeds = mine.get("seed") == theirs.get("seed") and mine.get("perturbation") == theirs.get(
-        "perturbation"
-    )
-    how = (
-        f"this run's trials are its first {mine.get('trials')} per operation (the same hidden offsets), so "
-        "the difference is the sampling error of that many offsets"
-        if same_seeds
-        else "the same operations, other hidden offsets"
-    )
-    text = (
-        f"Against {reference} ({ref['trials']} trials, {theirs.get('trials', '?')} per operation and "
-        f"strategy): {how}.\n\n" + reference_markdown(board, ref, "reference")
-    )
-    (out / "against_reference.md").write_text(text)
-    print(text)
 
 
 def _train_cmd(args: argparse.Namespace) -> int:
@@ -323,49 +269,19 @@ def _select_cmd(args: argparse.Namespace) -> int:
 
 def _evaluate_cmd(args: argparse.Namespace) -> int:
     from .benchmark import FIRST_LEADERBOARD_SEED, markdown, run_leaderboard
-    from .registry import TASK_INFO
-    from .strategies.policy_files import run_config, trained_protocol
-    from .strategies.shipped import resolve_policy, shipped_policies
+    from .benchmark.evaluate import paired_report, plan_evaluation
 
-    task = _task_name(args.env)
-    if task not in TASK_INFO:
-        raise ValueError(f"evaluate runs a shipped task; got {args.env!r}")
-    policy = resolve_policy(args.policy)
-    run, config = run_config(policy)
-    trained = (config.get("env"), config.get("operation"))
-    asked = (TASK_INFO[task].env_id, args.operation)
-    if run is None:
-        print(f"note: no config.yml beside {policy}: cannot check what it was trained on", file=sys.stderr)
-    elif trained != asked and not args.allow_mismatch:
-        raise ValueError(
-            f"{policy} was trained on {trained[0]} operation {trained[1]} ({run / 'config.yml'}), not "
-            f"{asked[0]} operation {asked[1]}; pass --allow-mismatch to run it there anyway"
-        )
-    name = (
-        args.policy
-        if args.policy in shipped_policies() and not Path(args.policy).is_file()
-        else (run.name if run is not None else policy.stem)
-        + ("" if policy.name == "model.zip" else f"-{policy.stem}")
-    )
     protocol = _asked_protocol(args)
-    if run is not None:
-        trained_under = trained_protocol(config)
-        differ = trained_under.differences(protocol)
-        if differ:  # a variant can be what the user wants (e.g. a policy trained at 3 mm tried at 5 mm)
-            print(
-                f"note: {policy} was trained under protocol {trained_under.name}, evaluated under "
-                f"{protocol.name}; they differ in {'; '.join(differ)} (trained: evaluated)",
-                file=sys.stderr,
-            )
-    out = (
-        Path(args.out)
-        if args.out
-        else Path("out/evaluate") / name / f"{task}-op{args.operation}{_variant(protocol)}"
+    plan = plan_evaluation(
+        args.policy, _task_name(args.env), args.operation, protocol, args.out, args.allow_mismatch
     )
+    for note in plan.notes:
+        print(f"note: {note}", file=sys.stderr)
+    task, out = _task_name(args.env), plan.out
     board = run_leaderboard(
         out,
         tasks=[task],
-        strategies=[f"policy:{args.policy}", *args.compare],
+        strategies=[plan.strategy, *args.compare],
         trials=args.trials,
         protocol=protocol,
         workers=args.workers,
@@ -377,18 +293,17 @@ def _evaluate_cmd(args: argparse.Namespace) -> int:
     )
     print(markdown(board))
     if args.compare:
-        print(_paired_report(out, f"policy:{args.policy}", args.compare, task, args.operation, protocol.sha))
+        print(paired_report(out, plan.strategy, args.compare, task, args.operation, protocol.sha))
     written = "leaderboard.{json,csv,md,png,html}, trials.jsonl" + (
         ", paired.{md,json}" if args.compare else ""
     )
     if args.video:
         from .render import record_episode
 
-        policy_name = f"policy:{args.policy}"  # the protocol's first trial, as its record
-        _, success = record_episode(
+        _, success = record_episode(  # the protocol's first trial, as its record
             task,
             args.operation,
-            policy_name,
+            plan.strategy,
             FIRST_LEADERBOARD_SEED,
             out / "video.gif",
             protocol=protocol,
@@ -411,43 +326,6 @@ def _asked_protocol(args: argparse.Namespace) -> Protocol:
     if getattr(args, "perturbation", None) is not None:
         protocol = protocol.with_settings(perturbation=args.perturbation)
     return protocol
-
-
-def _variant(protocol: Protocol) -> str:
-    """An evaluation folder's suffix: none for the paper's protocol, ``-5mm`` for the paper's at another
-    perturbation (the sensitivity study's folders), else ``-<protocol hash>``."""
-    changed = protocol.changes(PAPER)
-    if not changed:
-        return ""
-    if set(changed) == {"perturbation"}:
-        return f"-{protocol.perturbation * 1000:g}mm"
-    return f"-{protocol.sha}"
-
-
-def _paired_report(
-    out: Path, policy: str, others: list[str], task: str, operation: int, protocol_sha: str
-) -> str:
-    """The policy against each compared strategy on the same trials (exact McNemar), also written to
-    ``OUT/paired.md`` and ``OUT/paired.json``."""
-    import json
-
-    from .benchmark import load_records
-    from .benchmark.paired import paired_comparison, paired_markdown
-    from .benchmark.records import is_current, model_fingerprint
-
-    versions = {n: model_fingerprint(n) for n in [policy, *others]}
-    records = [
-        r
-        for r in load_records(out / "trials.jsonl")
-        if r.strategy in versions
-        and is_current(r, versions)
-        and (r.task, r.operation, r.protocol_id) == (task, operation, protocol_sha)
-    ]
-    comparisons = [paired_comparison(records, policy, other) for other in others]
-    text = paired_markdown(comparisons)
-    (out / "paired.md").write_text(text)
-    (out / "paired.json").write_text(json.dumps([c.as_dict() for c in comparisons], indent=1) + "\n")
-    return "Paired on the same trials (same hidden offsets):\n\n" + text
 
 
 def _extraction_eval_cmd(args: argparse.Namespace) -> int:
@@ -597,7 +475,16 @@ class _Version(argparse.Action):
         parser.exit()
 
 
+def _either(names: Sequence[str]) -> str:
+    """``a, b or c``: the valid names, as a help text lists them."""
+    names = list(names)
+    return ", ".join(names[:-1]) + f" or {names[-1]}" if len(names) > 1 else "".join(names)
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from .registry import TASKS
+    from .rl.train import ALGOS
+
     parser = argparse.ArgumentParser(prog="connector-envs", description=__doc__)
     parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -606,7 +493,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument(
         "action", choices=("show", "validate", "ops"), help="draw it, check it, or list its operations"
     )
-    g.add_argument("graph", help="a task (chair, ...), its Gymnasium id, a task folder or a graph JSON")
+    g.add_argument("graph", help=f"a task ({TASKS[0]}, ...), its Gymnasium id, a task folder or a graph JSON")
     g.add_argument("--out", help="image to write for 'show' (default: <graph name>.png)")
     g.set_defaults(func=_graph_cmd)
 
@@ -629,8 +516,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_render_tasks_cmd)
 
     from .benchmark import FIRST_LEADERBOARD_SEED, default_workers
-    from .benchmark.runner import TRACKS
-    from .task import TASKS
+    from .benchmark.runner import BACKENDS, TRACKS
 
     lb = sub.add_parser(
         "leaderboard", help="the benchmark protocol: strategies x tasks x operations x trials"
@@ -640,8 +526,8 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument(
         "--strategies",
         nargs="+",
-        help="random, grid, hybrid, spiral, policy:PATH/model.zip, policy:NAME (a shipped policy) or "
-        "py:module:Class (default: the four scripted)",
+        help=f"{', '.join(STRATEGIES)}, policy:PATH/model.zip, policy:NAME (a shipped policy) or "
+        f"py:module:Class (default: the {len(STRATEGIES)} scripted)",
     )
     lb.add_argument(
         "--trials",
@@ -658,9 +544,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--perturbation", type=float, help="hidden offset bound, m (the protocol's: 0.003 for paper)"
     )
     lb.add_argument("--workers", type=int, default=default_workers(), help="parallel workers")
-    lb.add_argument(
-        "--backend", choices=("process", "thread", "ray"), default="process", help="how the workers run"
-    )
+    lb.add_argument("--backend", choices=BACKENDS, default="process", help="how the workers run")
     lb.add_argument("--seed", type=int, help=f"first seed (default: {FIRST_LEADERBOARD_SEED})")
     lb.add_argument(
         "--track",
@@ -711,7 +595,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_protocol_arguments(
         tr, "the protocol to train under (default: paper; the hyperparameters' env_kwargs change it further)"
     )
-    tr.add_argument("--algo", default="ppo", help="ppo, sac or recurrent_ppo (sb3-contrib)")
+    tr.add_argument("--algo", default="ppo", help=f"{_either(ALGOS)} (sb3-contrib)")
     tr.add_argument("--steps", type=int, default=200_000)
     tr.add_argument("--seed", type=int, default=0)
     tr.add_argument("--hyperparams", help="YAML file (default: connector_envs/rl/hyperparams.yml)")
@@ -852,7 +736,7 @@ def build_parser() -> argparse.ArgumentParser:
         _add_protocol_arguments(sc, "the protocol of the scene's episode (default: paper)")
         sc.add_argument("--perturbation", type=float, help="hidden offset bound, m (the protocol's)")
         if name == "view":
-            sc.add_argument("--strategy", help="watch a strategy (random, grid, hybrid, spiral) do it")
+            sc.add_argument("--strategy", help=f"watch a strategy ({', '.join(STRATEGIES)}) do it")
             sc.set_defaults(func=_view_cmd)
         else:
             sc.add_argument("--out", required=True, help="output folder")
@@ -863,7 +747,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     co.add_argument("task", help=f"{', '.join(TASKS)} or its Gymnasium id")
     co.add_argument("--operation", type=int, required=True, help="operation number (from 0)")
-    co.add_argument("--strategy", default="spiral", help="random, grid, hybrid or spiral")
+    co.add_argument("--strategy", default="spiral", help=_either(STRATEGIES))
     co.add_argument("--episodes", type=int, default=100)
     co.add_argument("--seed", type=int, default=0, help="first seed (all below the leaderboard's 10000)")
     _add_protocol_arguments(co, "the protocol of the episodes (default: paper)")
@@ -940,7 +824,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # `connector-envs graph ops chair | head`: the reader left, nothing is wrong
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except (GraphError, FileNotFoundError, KeyError, ValueError, UnsafePolicyFile, StrategyError) as exc:
+    except (ConnectorEnvsError, UnsafePolicyFile, FileNotFoundError, KeyError, ValueError) as exc:
         print(f"error: {exc.args[0] if isinstance(exc, KeyError) and exc.args else exc}", file=sys.stderr)
         return 2
 

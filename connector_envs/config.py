@@ -6,8 +6,11 @@ import math
 import numbers
 from dataclasses import dataclass
 
-from .mechanics import SUCCESS_ROTATION, SUCCESS_TRANSLATION
 from .registry import INSERTION_BUDGET, SCREW_BUDGET
+
+#: Success of an operation (Section V-C): held component within these of its ground-truth pose.
+SUCCESS_ROTATION = 0.05  # rad
+SUCCESS_TRANSLATION = 0.2e-3  # m
 
 #: Default weight of the dense distance reward: -1 per cm of distance to the target, per step.
 DISTANCE_WEIGHT = 100.0

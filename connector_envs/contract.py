@@ -126,6 +126,11 @@ def noise_std(scale: float = 1.0, arm: bool = False) -> np.ndarray:
 MAX_TRANSLATION = 0.002
 MAX_TILT = 0.02
 MAX_YAW = 0.3
+#: The robot's controller, which a strategy may know: the servo's translational stiffness at the flange
+#: (N/m: how far its target must lead to push with a force) and how far its target may lead the flange (m).
+#: The floating gripper and the arm are built with them (tests/test_strategies.py ties the simulated gains).
+SERVO_STIFFNESS = 4000.0
+SERVO_LAG = 0.004
 #: Action components, in order; each is in [-1, 1] and scaled by :data:`ACTION_SCALE`.
 ACTION_NAMES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
 ACTION_SIZE = len(ACTION_NAMES)

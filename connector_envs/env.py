@@ -37,21 +37,14 @@ from .faults import detect_fault
 from .geometry import Pose, quat, rotation_vector, yaw
 from .graph import Operation
 from .gripper import FloatingGripper, GripperConfig
-from .mechanics import (
-    ConnectionMechanics,
-    State,
-    body_pose,
-    pose_error,
-    release,
-    set_weld,
-    welded_groups,
-)
+from .mechanics import ConnectionMechanics, State
 from .model import LIP_BIT, PARKING, build_model, set_multiple_contact_points
 from .planning import OperationPlan, bounding_points, design_poses, plan_operation
 from .protocol import Protocol, get_protocol
 from .registry import TASKS
 from .rewards import reward_terms, zero_terms
 from .task import Task, load_task
+from .welds import body_pose, pose_error, release, set_weld, welded_groups
 
 #: Contact classes while an operation runs: fixed bodies collide only with held ones, held ones with
 #: fixed ones and the table; parked bodies with nothing.
@@ -67,6 +60,16 @@ class Outcome(NamedTuple):
     translation_error: float
     success: bool
     sim_fault: str = ""  # why the simulation was found unphysical; "" when it was not
+
+
+class Evaluation(NamedTuple):
+    """The current operation judged against its ground truth, once per step: what the reward, the
+    termination, the info and :meth:`AssemblyEnv.outcome` all read."""
+
+    rotation_error: float  # of the held component (rad)
+    translation_error: float  # of the held component (m)
+    fastened: bool  # every connection of the operation fastened
+    success: bool  # fastened within the success thresholds, and the simulation sound
 
 
 class GroundTruth(NamedTuple):
@@ -340,8 +343,15 @@ class AssemblyEnv(gym.Env):
         self._elapsed = 0  # control steps since reset (the drift's clock)
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
+        # the episode's state: every attribute is made here, reset() and _begin() set it
         self._k = 0 if self.operation is None else self.operation
         self._reset_once = self._ended = False
+        self._op_success: dict[int, bool] = {}  # operation index -> succeeded, once it ended
+        self._unstable, self._fault = False, ""  # the simulation went unstable (and why)
+        self._op_steps = 0  # control steps of the current operation
+        self._believed_target = np.zeros(3)  # where the strategy believes the target is (world)
+        self._offset = np.zeros(3)  # the hidden offset of the current operation's fixed component
+        self._flange_start = np.eye(3)  # the flange's rotation when the operation began
 
     # ---- episode -------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -357,7 +367,7 @@ class AssemblyEnv(gym.Env):
         mujoco.mj_resetData(self.model, self.data)
         self.data.eq_active[self.index.all_welds] = 0
         self._mechanics.reset()
-        self._op_success: dict[int, bool] = {}
+        self._op_success = {}
         self._unstable, self._fault = False, ""
         self._k = 0 if self.operation is None else self.operation
         for op, plan in zip(self._ops[: self._k], self._plans, strict=False):
@@ -418,25 +428,49 @@ class AssemblyEnv(gym.Env):
         self.data.qvel[d : d + 6] = 0.0
 
     def _begin(self, k: int, fresh: bool) -> None:
-        """Set up operation ``k``: fixture the fixed component, grasp the held one, park the rest."""
-        plan, idx, data, model = self._plan(k), self.index, self.data, self.model
-        op = plan.op
+        """Set up operation ``k``, in the lifecycle's named steps: let go, place the fixed component, perturb
+        it, grasp the held one, park the rest, place the gripper, hold (fixture and grasp welds), set the
+        contacts. ``fresh``: every body from its design pose (an episode's first operation); otherwise from
+        the poses the earlier operations really left (errors carry on)."""
+        plan = self._plan(k)
+        actual = self._let_go()
+        self._place_fixed(plan, actual, fresh)
+        self._offset = self._perturb(plan)
+        flange_at = self._grasp_held(plan, actual, fresh)
+        others = self._park_others(plan, actual, fresh)
+        self._place_gripper(plan, flange_at)
+        self._hold(plan, others)
+        self._set_contacts(plan, others)
+        mujoco.mj_forward(self.model, self.data)
+        self._flange_start = self.gripper.flange_pose(self.data).R.copy()
+        self._mechanics.begin(plan)
+        self._op_steps = 0
+        self._k = k
+
+    def _let_go(self) -> dict[str, Pose]:
+        """Release the fixture and grasp welds; the bodies' actual poses (connection welds stay)."""
+        idx, data = self.index, self.data
         release(data, [*idx.fixture.values(), *idx.grasp.values()])
-        mujoco.mj_kinematics(model, data)
-        actual = {b: body_pose(data, idx.bodies[b]) for b in idx.bodies}
+        mujoco.mj_kinematics(self.model, data)
+        return {b: body_pose(data, idx.bodies[b]) for b in idx.bodies}
+
+    def _place_fixed(self, plan: OperationPlan, actual: dict[str, Pose], fresh: bool) -> None:
+        """The fixed component's reference body onto its design pose in this operation's frame, the rest of
+        it keeping the relative pose it really has (errors of earlier operations stay): where the strategy
+        believes it is. Sets the believed target."""
         design, W = self._design, plan.frame
-        # Fixed component: the reference body lands on its design pose in this operation's frame; the rest
-        # keeps the relative pose it really has (errors of earlier operations stay). That is where the
-        # strategy believes it is.
-        for group in welded_groups(idx, data, list(op.fixed)):
+        for group in welded_groups(self.index, self.data, list(plan.op.fixed)):
             anchor = plan.reference if plan.reference in group else group[0]
             move = W.compose(design[anchor]).compose(actual[anchor].inverse())
             for b in group:
                 self._set_body(b, W.compose(design[b]) if fresh else move.compose(actual[b]))
-        mujoco.mj_kinematics(model, data)
-        self._believed_target = data.site_xpos[plan.pairs[0][0]].copy()
-        # The hidden perturbation: the fixed component really is off its believed pose (a perception or
-        # fixturing error), by a uniform offset and a spin about the vertical through the believed target.
+        mujoco.mj_kinematics(self.model, self.data)
+        self._believed_target = self.data.site_xpos[plan.pairs[0][0]].copy()
+
+    def _perturb(self, plan: OperationPlan) -> np.ndarray:
+        """The hidden perturbation: the fixed component really is off its believed pose (a perception or
+        fixturing error), by a uniform offset and a spin about the vertical through the believed target.
+        Returns the offset."""
         rng = self.np_random
         offset = rng.uniform(-self.perturbation, self.perturbation, 3) if self.perturbation else np.zeros(3)
         spin = (
@@ -446,38 +480,63 @@ class AssemblyEnv(gym.Env):
         )
         c = self._believed_target
         error = Pose(np.eye(3), c + offset).compose(Pose(yaw(spin), np.zeros(3))).compose(Pose(np.eye(3), -c))
-        for b in op.fixed:
-            self._set_body(b, error.compose(body_pose(data, idx.bodies[b])))
-        # Held component: exactly where the gripper holds it, lifted above its aligned pose.
+        for b in plan.op.fixed:
+            self._set_body(b, error.compose(body_pose(self.data, self.index.bodies[b])))
+        return offset
+
+    def _grasp_held(self, plan: OperationPlan, actual: dict[str, Pose], fresh: bool) -> np.ndarray:
+        """The held component exactly where the gripper holds it, lifted above its aligned pose; returns
+        where the flange goes (the held attachment's point, world)."""
+        design, W = self._design, plan.frame
         lift = Pose(np.eye(3), np.array([0.0, 0.0, plan.lift]))
         nominal = lift.compose(W.compose(design[plan.grasp]))
-        held_x, _ = self.task.graph.attachment(op.pairs[0][1])
-        flange_at = nominal.apply(held_x)
+        held_x, _ = self.task.graph.attachment(plan.op.pairs[0][1])
         move_held = nominal.compose(
             (W.compose(design[plan.grasp]) if fresh else actual[plan.grasp]).inverse()
         )
-        for b in op.held:
+        for b in plan.op.held:
             self._set_body(b, move_held.compose(W.compose(design[b]) if fresh else actual[b]))
-        # Everything else waits in the parking lot, welded where it stands.
-        others = [b for b in idx.bodies if b not in op.fixed and b not in op.held]
-        for i, group in enumerate(welded_groups(idx, data, others)):
+        return nominal.apply(held_x)
+
+    def _park_others(self, plan: OperationPlan, actual: dict[str, Pose], fresh: bool) -> list[str]:
+        """Everything the operation does not touch waits in the parking lot, each welded group 0.4 m from
+        the last; returns those bodies."""
+        op, W, design = plan.op, plan.frame, self._design
+        others = [b for b in self.index.bodies if b not in op.fixed and b not in op.held]
+        for i, group in enumerate(welded_groups(self.index, self.data, others)):
             anchor = W.compose(design[group[0]]) if fresh else actual[group[0]]
             shift = PARKING + np.array([0.4 * i, 0.0, 0.0]) - anchor.t
             for b in group:
                 pose = W.compose(design[b]) if fresh else actual[b]
                 self._set_body(b, Pose(pose.R, pose.t + shift))
+        return others
+
+    def _place_gripper(self, plan: OperationPlan, flange_at: np.ndarray) -> None:
+        """The gripper's flange at ``flange_at``, reaching as far as the held component does; the cameras
+        aimed (from the believed target only)."""
+        model, data, idx = self.model, self.data, self.index
         mujoco.mj_kinematics(model, data)
         held = np.concatenate(
-            [body_pose(data, idx.bodies[h]).apply(bounding_points(self.task, h)) for h in op.held]
+            [body_pose(data, idx.bodies[h]).apply(bounding_points(self.task, h)) for h in plan.op.held]
         )
         self.gripper.place(data, flange_at, reach=float(np.max(held[:, 2] - flange_at[2])))
         mujoco.mj_kinematics(model, data)
         points = self.gripper.flange_pose(data).inverse().apply(held)
         self._cameras.aim(flange_at, self._believed_target, plan.diameter, points, self.gripper.tip)
-        for b in [*op.fixed, *others]:
+
+    def _hold(self, plan: OperationPlan, others: list[str]) -> None:
+        """Fixture welds on the fixed and parked bodies (static ones need none), the grasp weld on the held
+        component, each at the pose the bodies now have."""
+        idx = self.index
+        for b in [*plan.op.fixed, *others]:
             if b not in idx.static:
-                set_weld(model, data, idx.fixture[b])
-        set_weld(model, data, idx.grasp[plan.grasp])
+                set_weld(self.model, self.data, idx.fixture[b])
+        set_weld(self.model, self.data, idx.grasp[plan.grasp])
+
+    def _set_contacts(self, plan: OperationPlan, others: list[str]) -> None:
+        """Who collides with whom during the operation (:data:`FIXED_BITS`...), the screw's lip contact until
+        its thread catches, and MuJoCo's multiple contact points for a fastening."""
+        model, idx, op = self.model, self.index, plan.op
         for b, bits in [
             *((b, FIXED_BITS) for b in op.fixed),
             *((b, HELD_BITS) for b in op.held),
@@ -489,15 +548,23 @@ class AssemblyEnv(gym.Env):
             model.geom_contype[shank] |= LIP_BIT
             model.geom_conaffinity[shank] |= LIP_BIT
         set_multiple_contact_points(model.opt, op.stage == "fastening")
-        mujoco.mj_forward(model, data)
-        self._flange_start = self.gripper.flange_pose(data).R.copy()
-        self._offset = offset
-        self._mechanics.begin(plan)
-        self._op_steps = 0
-        self._k = k
 
     # ---- stepping ------------------------------------------------------------------------------------
     def step(self, action):
+        action = self._checked_action(action)
+        self._check_can_step()
+        if self._fault:  # faulted at reset: the episode ends here, counted apart
+            self._unstable = True
+            return self._emit(None), 0.0, False, True, self._info(zero_terms())
+        plan = self._plan(self._k)
+        self._fault = self._simulate(action)
+        if self._fault:
+            self._unstable = True
+            return self._emit(None), 0.0, False, True, self._info(zero_terms())
+        return self._after_step(plan)
+
+    def _checked_action(self, action: Any) -> np.ndarray:
+        """``action`` as float64, or a TypeError / ValueError that says what is wrong with it."""
         kind = np.asarray(action).dtype.kind
         if kind not in "iuf":  # a bool, complex, string or object action is a caller's bug, not a command
             raise TypeError(
@@ -508,45 +575,48 @@ class AssemblyEnv(gym.Env):
             raise ValueError(f"action must have shape ({ACTION_SIZE},), got {action.shape}")
         if not np.all(np.isfinite(action)):
             raise ValueError(f"action must be finite, got {action}")
+        return action
+
+    def _check_can_step(self) -> None:
         if not self._reset_once:
             raise RuntimeError("call reset() before step()")
         if self._ended:
             raise RuntimeError("the episode has ended (terminated or truncated): call reset() before step()")
         if self._unstable:
             raise RuntimeError("the simulation went unstable; call reset()")
-        if self._fault:  # faulted at reset: the episode ends here, counted apart
-            self._unstable = True
-            return self._emit(None), 0.0, False, True, self._info(zero_terms())
-        plan, cfg, mech = self._plan(self._k), self.config, self._mechanics
+
+    def _simulate(self, action: np.ndarray) -> str:
+        """One control step of the gripper's command; the simulator fault it caused ("" when none)."""
         self.gripper.command(self.data, np.clip(action, -1.0, 1.0) * ACTION_SCALE)
         warnings_before = int(self.data.warning.number.sum())
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
         self._op_steps += 1
-        fault = detect_fault(self.model, self.data, self.index, warnings_before)
-        if fault:
-            self._unstable, self._fault = True, fault
-            info = self._info(zero_terms())
-            return self._emit(None), 0.0, False, True, info
-        rot_err, trans_err = self._held_error(plan)  # welding below does not move anything
-        fastened_now = mech.update(plan, rot_err, trans_err)
-        done = mech.fastened(plan.op)
-        success = done and rot_err < cfg.success_rotation and trans_err < cfg.success_translation
+        return detect_fault(self.model, self.data, self.index, warnings_before)
+
+    def _after_step(self, plan: OperationPlan):
+        """The connections' state machines advanced, the step judged once (:meth:`_evaluate`), its reward,
+        the end of the operation (the next one begun in full-task mode) or of the episode."""
+        mech = self._mechanics
+        errors = self._held_error(plan)  # before the mechanics weld anything (a weld moves nothing)
+        fastened_now = mech.update(plan, *errors)
+        judged = self._evaluate(plan, errors)
+        cfg = self.config
         terms = reward_terms(
             cfg.distance_weight,
             cfg.time_penalty,
             self._true_distance(plan),
-            rot_err,
+            judged.rotation_error,
             mech.progress - mech.last_progress,
             fastened_now,
-            success,
+            judged.success,
         )
         reward = float(sum(terms.values()))
         terminated = truncated = False
-        if done:
-            self._op_success[self._k] = bool(success)
-        info = self._info(terms, (rot_err, trans_err))
-        if done:
-            info["is_success"] = bool(success)
+        if judged.fastened:
+            self._op_success[self._k] = judged.success  # before the info, which reports it
+        info = self._info(terms, (judged.rotation_error, judged.translation_error))
+        if judged.fastened:
+            info["is_success"] = judged.success
             if self.operation is not None or self._k == len(self._ops) - 1:
                 terminated = True
             else:
@@ -560,6 +630,17 @@ class AssemblyEnv(gym.Env):
         self._elapsed += 1
         self._ended = terminated or truncated
         return self._emit(self._sense()), reward, terminated, truncated, info
+
+    def _evaluate(self, plan: OperationPlan, errors: tuple[float, float] | None = None) -> Evaluation:
+        """The current operation against its ground truth (``errors``: the held component's, if already
+        measured this step): the one success rule of the env."""
+        rot, trans = errors if errors is not None else self._held_error(plan)
+        cfg = self.config
+        fastened = self._mechanics.fastened(plan.op)
+        success = (
+            fastened and rot < cfg.success_rotation and trans < cfg.success_translation and not self._fault
+        )
+        return Evaluation(rot, trans, fastened, bool(success))
 
     # ---- observations and info -----------------------------------------------------------------------
     def _ground_truth(self, plan: OperationPlan) -> Pose:
@@ -664,14 +745,26 @@ class AssemblyEnv(gym.Env):
         self.perturbation = self.config.perturbation
 
     def outcome(self) -> Outcome:
-        """Where the current operation stands, from the ground truth: fastened, errors, success."""
-        plan, cfg = self._plan(self._k), self.config
-        rot, trans = self._held_error(plan)
-        fastened = self._mechanics.fastened(plan.op)
-        success = (
-            fastened and rot < cfg.success_rotation and trans < cfg.success_translation and not self._fault
+        """Where the current operation stands, from the ground truth: fastened, errors, success.
+
+        Raises:
+            RuntimeError: before the first ``reset()`` (there is no episode to judge).
+        """
+        self._check_reset("outcome")
+        plan = self._plan(self._k)
+        judged = self._evaluate(plan)
+        return Outcome(
+            plan.op.type,
+            judged.fastened,
+            judged.rotation_error,
+            judged.translation_error,
+            judged.success,
+            self._fault,
         )
-        return Outcome(plan.op.type, fastened, rot, trans, bool(success), self._fault)
+
+    def _check_reset(self, what: str) -> None:
+        if not self._reset_once:
+            raise RuntimeError(f"call reset() before {what}(): there is no episode yet")
 
     def operations_completed(self) -> int:
         """How many operations succeeded in the graph's order before the first that did not (or has not
@@ -683,7 +776,12 @@ class AssemblyEnv(gym.Env):
         return done
 
     def ground_truth(self) -> GroundTruth:
-        """The current operation's ground truth (for runners and tests; strategies never see it)."""
+        """The current operation's ground truth (for runners and tests; strategies never see it).
+
+        Raises:
+            RuntimeError: before the first ``reset()``.
+        """
+        self._check_reset("ground_truth")
         plan = self._plan(self._k)
         rot, trans = self._held_error(plan)
         return GroundTruth(

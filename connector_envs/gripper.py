@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .contract import SERVO_LAG, SERVO_STIFFNESS
 from .geometry import Pose
 
 JOINTS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -25,12 +26,12 @@ JOINTS = ("x", "y", "z", "roll", "pitch", "yaw")
 class GripperConfig:
     """Servo gains and limits (SI units). ``lag`` bounds how far a target may lead its joint."""
 
-    kp_translation: float = 4000.0  # N/m
+    kp_translation: float = SERVO_STIFFNESS  # N/m (the contract's: strategies rely on it)
     kp_rotation: float = 300.0  # N m / rad: a stiff wrist, so a first contact does not tilt the part
     damping_ratio: float = 1.0
     force_limit: float = 30.0  # N per translation axis
     torque_limit: float = 5.0  # N m per rotation axis
-    lag_translation: float = 0.004  # m
+    lag_translation: float = SERVO_LAG  # m
     lag_tilt: float = 0.08  # rad, roll and pitch
     lag_yaw: float = 0.5  # rad: more than one step's yaw, so screws turn at the commanded rate
     link_mass: float = 0.05  # kg, each link of the chain (gravity compensated)

@@ -18,7 +18,7 @@ import numpy as np
 from .cameras import add_scene_camera
 from .geometry import Pose, chamfer, feature_frame, quat
 from .gripper import FloatingGripper
-from .spec import add_connector, add_environment, add_part, new_spec
+from .spec import COLLISION_GROUP, add_connector, add_environment, add_part, new_spec
 from .task import Task
 
 #: Weld softness: time constant in timesteps (2, the least MuJoCo's safety clamp allows: at 0.005 s a weld
@@ -42,7 +42,7 @@ LIP_DEPTH = 1.5e-3
 LIP_PIECES = 16
 #: Contact bit of the lips: only a screw being fastened carries it (see :func:`add_thread_lip`).
 LIP_BIT = 4
-#: Collision group of the lips (not the parts' group 3: the env's per-operation contact bits leave them alone).
+#: Collision group of the lips (not the parts' COLLISION_GROUP: the env's per-operation contact bits leave them alone).
 LIP_GROUP = 4
 #: Where bodies wait while they take no part in the current operation.
 PARKING = np.array([3.0, 3.0, 0.5])
@@ -93,7 +93,7 @@ class SceneIndex:
 
 
 def _weld(spec: mujoco.MjSpec, name: str, body1: str, body2: str) -> None:
-    """An inactive weld; :func:`~connector_envs.mechanics.set_weld` writes its pose and anchor."""
+    """An inactive weld; :func:`~connector_envs.welds.set_weld` writes its pose and anchor."""
     eq = spec.add_equality(
         name=name, type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY, name1=body1, name2=body2
     )
@@ -355,9 +355,8 @@ def _index(
     qadr = {n: int(model.jnt_qposadr[model.body_jntadr[bodies[n]]]) for n in free}
     dadr = {n: int(model.jnt_dofadr[model.body_jntadr[bodies[n]]]) for n in free}
     geoms = {}
-    collision_group = 3
     for n, b in bodies.items():
-        ids = np.nonzero((model.geom_bodyid == b) & (model.geom_group == collision_group))[0]
+        ids = np.nonzero((model.geom_bodyid == b) & (model.geom_group == COLLISION_GROUP))[0]
         geoms[n] = ids
     sites = {model.site(i).name: i for i in range(model.nsite)}
     eq_names = {model.eq(i).name for i in range(model.neq)}

@@ -33,9 +33,8 @@ from .graph import Attachment
 HOLE_SEGMENTS = 16
 #: Segments of round features in the visual meshes.
 VISUAL_SEGMENTS = 32
-#: Kinds cut into the part / standing out of it.
+#: Kinds cut into the part (the others, peg, tenon and stud, stand out of it).
 HOLE_KINDS = frozenset({"hole", "screw_hole", "mortise", "socket"})
-PROTRUSION_KINDS = frozenset({"peg", "tenon", "stud"})
 #: Square cross-section kinds (``diameter`` is then the side length).
 SQUARE_KINDS = frozenset({"mortise", "tenon"})
 #: Exclusion zone half-width as a multiple of the hole polygon's circumradius.

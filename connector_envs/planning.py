@@ -17,7 +17,7 @@ from .registry import operation_budget
 from .task import Task
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class OperationPlan:
     """How one connection operation runs (ids looked up once)."""
 
@@ -128,19 +128,21 @@ def plan_operation(
     pitch = (
         (g.connector_by_id[op.connector].pitch or 0.0) if op.stage == "fastening" and op.connector else 0.0
     )
+    diameter, depth = held_attachment_size(task, op)
     return OperationPlan(
-        op,
-        held_ref.part,
-        reference,
-        pairs,
-        frame,
-        lift,
-        operation_budget(op, insertion_budget, screw_budget),
-        held_ref.part in g.instance_by_id,
-        screw,
-        tip,
-        capture,
-        pitch,
-        operation_welds(task, index, op),
-        *held_attachment_size(task, op),
+        op=op,
+        grasp=held_ref.part,
+        reference=reference,
+        pairs=pairs,
+        frame=frame,
+        lift=lift,
+        budget=operation_budget(op, insertion_budget, screw_budget),
+        axisymmetric=held_ref.part in g.instance_by_id,
+        screw=screw,
+        screw_tip=tip,
+        screw_capture=capture,
+        pitch=pitch,
+        welds=operation_welds(task, index, op),
+        diameter=diameter,
+        depth=depth,
     )

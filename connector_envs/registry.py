@@ -3,9 +3,13 @@ computed from each task's graph (one budget per connection operation)."""
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
+from pathlib import Path
 
+from .errors import ConnectorEnvsError
 from .graph import Operation, load_graph
 from .resources import graphs_dir
 
@@ -42,6 +46,41 @@ TITLES: dict[str, str] = {t.name: t.title for t in TASK_INFO.values()}
 ENV_IDS: dict[str, str] = {t.env_id: t.name for t in TASK_INFO.values()}
 #: Gymnasium id -> task name of the Franka Panda embodiment (``robot="panda"``; the ``arm`` extra).
 PANDA_ENV_IDS: dict[str, str] = {t.env_id.replace("-v0", "-Panda-v0"): t.name for t in TASK_INFO.values()}
+
+
+class UnknownTaskError(ConnectorEnvsError, KeyError, ValueError):
+    """A task name that is not shipped (nor, where one may be given, a task folder); the message lists the
+    valid names. A ``KeyError`` and a ``ValueError``, as the checks it replaces raised."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+def task_name(value: str | os.PathLike[str], env_ids: bool = True, folders: bool = True) -> str:
+    """The task ``value`` names: a shipped task by its name (or, with ``env_ids``, its Gymnasium id), or
+    (with ``folders``) a task folder, returned as it is.
+
+    Raises:
+        UnknownTaskError: none of these (the message lists the valid names).
+    """
+    name = ENV_IDS.get(str(value), str(value)) if env_ids else str(value)
+    if name in TASKS or (folders and Path(name).is_dir()):
+        return name
+    valid = ", ".join(TASKS) + (f", their Gymnasium ids ({', '.join(ENV_IDS)})" if env_ids else "")
+    raise UnknownTaskError(
+        f"unknown task {str(value)!r}; valid: {valid}" + (" or a task folder" if folders else "")
+    )
+
+
+def check_tasks(names: Iterable[str]) -> None:
+    """Check that every name is a shipped task's.
+
+    Raises:
+        UnknownTaskError: some are not (the message names them and lists the valid ones).
+    """
+    bad = [t for t in names if t not in TASKS]
+    if bad:
+        raise UnknownTaskError(f"unknown tasks {bad}; valid: {', '.join(TASKS)}")
 
 
 def operation_budget(

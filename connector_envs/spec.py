@@ -14,6 +14,8 @@ from .geometry import Pose, feature_frame, quat, rod_vertices
 from .graph import AssemblyGraph
 from .task import PartAsset, Task
 
+#: Geom groups of the two default classes: drawn meshes, and the collision geometry (hidden in renders).
+VISUAL_GROUP, COLLISION_GROUP = 2, 3
 #: Contact parameters of the collision class (wood on wood, stiff contacts for mm-scale clearances).
 FRICTION = (0.5, 0.005, 0.0001)
 SOLREF = (0.002, 1.0)
@@ -43,10 +45,10 @@ def new_spec(name: str, timestep: float = 0.002) -> mujoco.MjSpec:
     visual = spec.add_default("visual", spec.default)
     visual.geom.contype = 0
     visual.geom.conaffinity = 0
-    visual.geom.group = 2
+    visual.geom.group = VISUAL_GROUP
     visual.geom.density = 0.0
     collision = spec.add_default("collision", spec.default)
-    collision.geom.group = 3
+    collision.geom.group = COLLISION_GROUP
     collision.geom.density = 0.0
     collision.geom.friction = FRICTION
     collision.geom.solref = SOLREF

@@ -15,10 +15,10 @@ from connector_envs.benchmark.runner import trial_keys
 from connector_envs.benchmark.seeds import env_seed
 from connector_envs.benchmark.signing import folder_key, signed_line
 from connector_envs.env import AssemblyEnv
-from connector_envs.mechanics import body_pose, pose_error
 from connector_envs.protocol import PROTOCOLS
 from connector_envs.registry import TASKS
 from connector_envs.strategies import EachOperation, HideGroundTruth, Oracle, run_episode
+from connector_envs.welds import body_pose, pose_error
 
 
 def test_the_tracks_trials_are_one_per_task_strategy_and_seed():

@@ -14,11 +14,12 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import connector_envs
 from connector_envs.contract import MAX_TRANSLATION, OBS, screw_engaged
 from connector_envs.env import AssemblyEnv, NoDisplayError
-from connector_envs.mechanics import ENGAGE_FORCE, State, body_pose, lip_force
+from connector_envs.mechanics import ENGAGE_FORCE, State, lip_force
 from connector_envs.model import thread_capture
 from connector_envs.protocol import PROTOCOLS
 from connector_envs.strategies import BelievedTarget, HideGroundTruth, Oracle, run_episode
 from connector_envs.task import TASKS, load_task
+from connector_envs.welds import body_pose
 
 IDS = list(connector_envs.ENV_IDS)
 
@@ -674,6 +675,21 @@ def test_step_before_reset_says_so():
         env.step(np.zeros(6))
     env.reset(seed=0)
     env.step(np.zeros(6))  # positive control
+
+
+def test_the_episodes_state_exists_from_construction_and_its_readers_say_when_there_is_no_episode():
+    env = AssemblyEnv("plane", operation=0)
+    made = set(vars(env))
+    assert env.operations_completed() == 0  # nothing has succeeded yet (it raised KeyError before)
+    for read in (env.outcome, env.ground_truth):
+        with pytest.raises(RuntimeError, match=rf"reset\(\) before {read.__name__}\(\)"):
+            read()
+    env.reset(seed=0)
+    env.step(np.zeros(6))
+    # reset and step make no attribute __init__ did not (Gymnasium's seeding makes its own)
+    assert set(vars(env)) - {"_np_random", "_np_random_seed"} == made
+    assert env.outcome().operation_type == env.current_operation.type  # positive control
+    assert env.ground_truth().operation == 0
 
 
 def test_budgets_take_numpy_ints_and_refuse_booleans():

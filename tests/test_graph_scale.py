@@ -14,6 +14,12 @@ from connector_envs.graph.model import Join, Operation
 from tests.graphgen import deep_graph, wide_graph
 
 
+def _between(groups: dict, edge, fixed, held) -> bool:
+    """Whether ``edge`` joins the two groups being joined (the recursive planner's test)."""
+    a, b = groups[edge.nodes[0]], groups[edge.nodes[1]]
+    return (a is fixed and b is held) or (a is held and b is fixed)
+
+
 def quadratic_plan(g: AssemblyGraph) -> tuple[tuple[Operation, ...], tuple[Join, ...]]:
     """The planner as it was before it was made iterative and near-linear (recursive, scanning every edge
     for every join): the reference the fast one must agree with, operation for operation."""
@@ -37,9 +43,7 @@ def quadratic_plan(g: AssemblyGraph) -> tuple[tuple[Operation, ...], tuple[Join,
             g1, g2 = groups[edge.nodes[0]], groups[edge.nodes[1]]
             fixed, held = (g2, g1) if len(g2.bodies) > len(g1.bodies) else (g1, g2)
             batch = [
-                (ej, e)
-                for ej, e in enumerate(edges)
-                if ej not in done and planning._between(groups, e, fixed, held)
+                (ej, e) for ej, e in enumerate(edges) if ej not in done and _between(groups, e, fixed, held)
             ]
             done.update(ej for ej, _ in batch)
             first = len(ops)

@@ -12,6 +12,7 @@ PACKAGE = Path(__file__).parent.parent / "connector_envs"
 
 #: Bottom to top; a module belongs to the layer that names its top-level module or sub-package.
 LAYERS: list[tuple[str, set[str]]] = [
+    ("errors", {"errors"}),
     ("geometry", {"geometry", "resources", "contract"}),
     ("graph", {"graph"}),
     ("alignment", {"alignment", "registry"}),
@@ -26,6 +27,7 @@ LAYERS: list[tuple[str, set[str]]] = [
             "gripper",
             "arm",
             "mechanics",
+            "welds",
             "planning",
             "rewards",
             "config",
@@ -123,6 +125,103 @@ def test_the_layer_check_catches_an_import_against_the_flow(tmp_path):
     assert "geometry.py:2: geometry imports env (simulation)" in found
     assert "strategies/base.py:1: strategies imports benchmark (benchmark)" in found
     assert len(found) == 3  # graph -> geometry and strategies -> strategies are fine
+
+
+def _module_imports(path: Path, package: Path) -> set[Path]:
+    """The project modules (files) a file imports, lazy imports inside functions too."""
+    where = list(path.relative_to(package).parts[:-1])
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.level:
+            base = where[: len(where) - (node.level - 1)]
+            names = (
+                [[*base, *node.module.split("."), a.name] for a in node.names]
+                if node.module
+                else [[*base, a.name] for a in node.names]
+            )
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("connector_envs"):
+            names = [[*node.module.split(".")[1:], a.name] for a in node.names]  # type: ignore[union-attr]
+        elif isinstance(node, ast.Import):
+            names = [a.name.split(".")[1:] for a in node.names if a.name.split(".")[0] == "connector_envs"]
+        else:
+            continue
+        for parts in names:  # the longest prefix that is a module: `from .x import y` is x, or x/y.py
+            for n in range(len(parts), 0, -1):
+                file, init = (
+                    package.joinpath(*parts[:n]).with_suffix(".py"),
+                    package.joinpath(*parts[:n], "__init__.py"),
+                )
+                if file.is_file() or init.is_file():
+                    found.add(file if file.is_file() else init)
+                    break
+    return found
+
+
+def _shortest_path(edges: dict[Path, list[Path]], start: Path, goal: Path) -> list[Path] | None:
+    paths, seen = [[start]], {start}
+    while paths:
+        path = paths.pop(0)
+        if path[-1] == goal:
+            return path
+        for nxt in edges[path[-1]]:
+            if nxt not in seen:
+                seen.add(nxt)
+                paths.append([*path, nxt])
+    return None
+
+
+def _cycles(package: Path = PACKAGE) -> list[str]:
+    """Import cycles among the modules of one folder (a package's ``__init__`` re-exporting its modules is
+    not one): for each module and each module of its folder it imports, the shortest way back, as
+    ``a.py -> b.py -> a.py`` from the cycle's first module in sorted order (each cycle once)."""
+    modules = [p for p in sorted(package.rglob("*.py")) if p.name != "__init__.py"]
+    edges = {
+        m: sorted(
+            t
+            for t in _module_imports(m, package)
+            if t.parent == m.parent and t.name != "__init__.py" and t != m
+        )
+        for m in modules
+    }
+    found = []
+    for start in modules:
+        for nxt in edges[start]:
+            back = _shortest_path(edges, nxt, start)
+            if back is not None and min(back) == start:
+                found.append(" -> ".join(str(p.relative_to(package)) for p in [start, *back]))
+    return sorted(set(found))
+
+
+#: Cycles in modules other edits of this change own (to break there: flights.py importing the runner's
+#: trial_record and env_for; graph/model.py's lazy imports of the parser, the planner and the validator).
+KNOWN_CYCLES = {
+    "benchmark/flights.py -> benchmark/runner.py -> benchmark/flights.py",
+    "graph/model.py -> graph/parse.py -> graph/model.py",
+    "graph/model.py -> graph/plan.py -> graph/model.py",
+    "graph/model.py -> graph/validate.py -> graph/model.py",
+}
+
+
+def test_no_module_imports_one_that_imports_it_back():
+    assert [c for c in _cycles() if c not in KNOWN_CYCLES] == []
+
+
+def test_the_cycle_check_catches_direct_lazy_and_longer_cycles(tmp_path):
+    # positive control: a pair (one side lazy), a three-cycle in a sub-package; imports across folders and
+    # a package's __init__ re-exporting its module are no cycle
+    (tmp_path / "a.py").write_text("from .b import x\n")
+    (tmp_path / "b.py").write_text("def f():\n    from . import a\n")
+    (tmp_path / "c.py").write_text("from .a import y\nfrom .sub import p\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "__init__.py").write_text("from .p import q\n")
+    (tmp_path / "sub" / "p.py").write_text("from .q import r\nfrom .. import c\nfrom . import s\n")
+    (tmp_path / "sub" / "q.py").write_text("import connector_envs.sub.s\n")
+    (tmp_path / "sub" / "s.py").write_text("from connector_envs.sub.p import z\n")
+    assert _cycles(tmp_path) == [
+        "a.py -> b.py -> a.py",
+        "sub/p.py -> sub/q.py -> sub/s.py -> sub/p.py",
+        "sub/p.py -> sub/s.py -> sub/p.py",
+    ]
 
 
 @pytest.mark.parametrize("module", sorted({m for _, mods in LAYERS for m in mods} - {"__main__", "__init__"}))

@@ -384,3 +384,22 @@ def test_a_screw_change_reruns_screw_trials_only():
     assert simulation_version("chair", "assembly") == 3  # the whole chair fastens screws
     assert simulation_version("chair", "dowel") == simulation_version("shoe_shelf", "mortise_tenon") == 2
     assert simulation_version("plane", "assembly") == simulation_version("lego_figure", "assembly") == 2
+
+
+@pytest.mark.parametrize("robot", ["floating", "panda"])
+def test_the_servo_the_strategies_assume_is_the_one_simulated(robot):
+    from connector_envs.arm import MissingArmModel
+    from connector_envs.contract import SERVO_LAG, SERVO_STIFFNESS
+
+    try:
+        env = AssemblyEnv("plane", operation=0, robot=robot)
+    except MissingArmModel:
+        pytest.skip("needs the arm extra (gymnasium-robotics)")
+    m = env.model
+    names = [m.actuator(i).name for i in range(m.nu)]
+    # the three translation servos: the floating gripper's x, y, z joints; the arm's task-space rows 0-2
+    ends = ("/x", "/y", "/z") if robot == "floating" else ("/task0", "/task1", "/task2")
+    servos = [i for i, n in enumerate(names) if n.endswith(ends)]
+    assert len(servos) == 3, names
+    assert np.all(m.actuator_gainprm[servos, 0] == SERVO_STIFFNESS)  # what the searches' push rule assumes
+    assert env.gripper.config.lag_translation == SERVO_LAG

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from ..registry import TASKS, TITLES, operation_count, operation_descriptions
-from .report import PAPER_TABLE4, _faults, beside_table4
+from .paper import PAPER_TABLE4, beside_table4
 
 STYLE = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 72em; color: #222; }
@@ -56,6 +56,11 @@ if (location.hash === '#selftest') {
     'sorted: ' + Array.from(table.tBodies[0].rows).map(r => r.cells[0].textContent).join(' | ');
 }
 """
+
+
+def _fault_count(counts: dict[str, dict[str, int]]) -> int:
+    """How many trials ``counts`` (strategy -> task -> trials) holds."""
+    return sum(n for v in counts.values() for n in v.values())
 
 
 def _cell(value: float | None, ci: list[float] | None = None) -> str:
@@ -105,7 +110,7 @@ def _board_body(board: dict[str, Any], table_id: str = "tasks") -> str:
             + "".join(f"<th>{e(s)}</th>" for s in strategies)
             + f"</tr></thead><tbody>{''.join(body)}</tbody></table></details>"
         )
-    faults, _ = _faults(board.get("sim_faults", {}))
+    faults = _fault_count(board.get("sim_faults", {}))
     per_op = settings.get("trials", "?")
     bound = settings.get("perturbation", 0.003) * 1000
     name = f"protocol {e(protocol['name'])} ({e(protocol.get('sha', ''))}), " if protocol.get("name") else ""
@@ -138,7 +143,7 @@ def _assembly_body(board: dict[str, Any], table_id: str) -> str:
             f'<td data-value="{r["seconds"]:.3f}">{r["seconds"]:.0f}</td>'
             f'<td data-value="{r["trials"]}">{r["trials"]}</td></tr>'
         )
-    faults, _ = _faults(board.get("sim_faults", {}))
+    faults = _fault_count(board.get("sim_faults", {}))
     per_task = settings.get("trials", "?")
     return f"""<p>{board["trials"]} trials ({per_task} per task and strategy): each task's whole assembly as one
 episode, every operation in the graph's order with a hidden offset of its own, the parts fastened before

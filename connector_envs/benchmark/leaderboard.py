@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..protocol import Protocol, get_protocol
-from ..registry import TASKS
+from ..registry import TASKS, check_tasks
 from ..strategies.isolated import TRIAL_TIMEOUT, probe_strategy
 from ..strategies.sandbox import protect_runner, restore_runner
 from .assembly import aggregate_assembly, write_assembly_outputs
@@ -104,9 +104,7 @@ def run_leaderboard(
     """
     from tqdm import tqdm
 
-    bad = [t for t in tasks if t not in TASKS]
-    if bad:
-        raise KeyError(f"unknown tasks {bad}; valid: {', '.join(TASKS)}")
+    check_tasks(tasks)
     check_strategy_names(strategies)
     if trials < 1 or workers < 1:
         raise ValueError("trials and workers must be >= 1")

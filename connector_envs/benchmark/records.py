@@ -335,19 +335,23 @@ def model_fingerprint(strategy: str) -> str:
     ``py:module:Class`` ``py-`` and the hash of its source (:func:`source_fingerprint`). A retrained model at
     the same path, a changed scripted strategy or changed code gets a new one, so the old records are not
     taken for its own (they are rerun, and kept in the file)."""
-    from ..strategies.isolated import py_target
+    from ..strategies.names import PY_PREFIX, UnknownStrategyError, parse_strategy_name
     from ..strategies.search import STRATEGIES
 
-    if strategy in STRATEGIES:
-        return f"scripted-{STRATEGIES[strategy].version}"
-    if strategy.startswith("py:"):
-        return "py-" + source_fingerprint(py_target(strategy)[0])
-    if not strategy.startswith("policy:"):
+    try:
+        parsed = parse_strategy_name(strategy)
+    except UnknownStrategyError:
+        if strategy.startswith(PY_PREFIX):  # a malformed py: name is an error (as it always was)
+            raise
         return ""
+    if parsed.kind == "builtin":
+        return f"scripted-{STRATEGIES[strategy].version}"
+    if parsed.kind == "py":
+        return "py-" + source_fingerprint(parsed.module)
     from ..strategies.shipped import resolve_policy
 
     try:
-        path = resolve_policy(strategy.removeprefix("policy:"))
+        path = resolve_policy(parsed.target)
     except FileNotFoundError:
         return ""
     stat = path.stat()

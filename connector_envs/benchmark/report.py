@@ -12,15 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from ..registry import TASKS, TITLES, operation_count
+from ..registry import TASKS, TITLES
+from .paper import PAPER_TABLE4, beside_table4, protocol_name
 from .records import TrialRecord
-
-#: Table 4 of the paper (Isaac Lab): an anchor from a different simulator, not a target.
-PAPER_TABLE4 = {
-    "random": {"chair": 0.039, "shoe_shelf": 0.033, "plane": 0.015, "lego_figure": 0.157},
-    "grid": {"chair": 0.733, "shoe_shelf": 0.760, "plane": 0.687, "lego_figure": 0.707},
-    "hybrid": {"chair": 0.767, "shoe_shelf": 0.816, "plane": 0.737, "lego_figure": 0.750},
-}
 
 
 def wilson(outcomes: list[bool], confidence: float = 0.95) -> list[float]:
@@ -97,23 +91,6 @@ def aggregate(records: list[TrialRecord]) -> dict[str, Any]:
         "mean_steps": float(np.mean([r.steps for r in records])) if records else 0.0,
         "wall_time": wall_time,
     }
-
-
-def protocol_name(board: dict[str, Any]) -> str:
-    """The name of the protocol a board ran under (a board made before protocols had names: the paper's)."""
-    return str((board.get("settings", {}).get("protocol") or {}).get("name", "paper"))
-
-
-def beside_table4(board: dict[str, Any]) -> bool:
-    """Whether the paper's Table 4 stands beside this board: it anchors the paper's protocol only, and its
-    figures are each task's over all of its operations, so only a board of every operation of its tasks
-    (not one operation's evaluation) stands beside them."""
-    if protocol_name(board) != "paper":
-        return False
-    ops: dict[str, set[int]] = defaultdict(set)
-    for row in board.get("operations", []):
-        ops[row["task"]].add(row["operation"])
-    return bool(ops) and all(len(v) == operation_count(t) for t, v in ops.items())
 
 
 def markdown(board: dict[str, Any]) -> str:

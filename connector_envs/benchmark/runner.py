@@ -16,15 +16,8 @@ from ..env import AssemblyEnv
 from ..protocol import PAPER, Protocol
 from ..registry import operation_count
 from ..strategies import EachOperation, Episode, HideGroundTruth
-from ..strategies.isolated import (
-    TRIAL_TIMEOUT,
-    VALID_NAMES,
-    IsolatedStrategy,
-    StrategyError,
-    close_spare,
-    is_strategy_name,
-    make_strategy,
-)
+from ..strategies.isolated import TRIAL_TIMEOUT, IsolatedStrategy, StrategyError, close_spare, make_strategy
+from ..strategies.names import VALID_NAMES, UnknownStrategyError, is_strategy_name, parse_strategy_name
 from ..strategies.sandbox import die_with_parent
 from .flights import run_in_flight
 from .records import ASSEMBLY, TrialKey, TrialRecord, model_fingerprint, simulation_version
@@ -42,21 +35,21 @@ def check_strategy_names(names: Sequence[str]) -> None:
     """Check strategy names before anything runs.
 
     Raises:
-        KeyError: A name is neither a scripted strategy, ``policy:PATH`` nor ``py:module:Class`` (the
-            message lists the valid ones).
+        UnknownStrategyError: A name is neither a scripted strategy, ``policy:PATH`` nor
+            ``py:module:Class`` (the message lists the valid ones); a ``KeyError``.
         FileNotFoundError: A ``policy:PATH`` names neither a file nor a shipped policy.
         ValueError: A policy's file is not a model archive (a zip: SB3's format), e.g. cut short.
     """
     bad = [n for n in names if not is_strategy_name(n)]
     if bad:
-        raise KeyError(f"unknown strategies {bad}; valid: {VALID_NAMES}")
+        raise UnknownStrategyError(f"unknown strategies {bad}; valid: {VALID_NAMES}")
     import zipfile
 
     from ..strategies.shipped import resolve_policy
 
-    for name in names:
-        if name.startswith("policy:"):
-            path = resolve_policy(name.removeprefix("policy:"))  # raises, listing the shipped names
+    for name in map(parse_strategy_name, names):
+        if name.kind == "policy":
+            path = resolve_policy(name.target)  # raises, listing the shipped names
             if not zipfile.is_zipfile(path):  # read as bytes here; only the strategy's process loads it
                 raise ValueError(f"{path} is not a model file (not a zip archive: corrupt or cut short?)")
 
@@ -144,26 +137,26 @@ def trial_record(
         success = fastened = completed == len(base.task.graph.operations())
     operation_type = "assembly" if assembly else outcome.operation_type
     return TrialRecord(
-        key.task,
-        key.operation,
-        operation_type,
-        key.strategy,
-        key.seed,
-        success and not fault and not outcome.sim_fault,
-        fastened and not fault,
-        outcome.translation_error,
-        outcome.rotation_error,
-        steps,
-        wall,
-        protocol.perturbation,
-        outcome.sim_fault,
-        model_fingerprint(key.strategy),
-        simulation_version(key.task, operation_type),
-        seal_id(secret),
-        fault,
-        protocol.name,
-        protocol.sha,
-        completed,
+        task=key.task,
+        operation=key.operation,
+        operation_type=operation_type,
+        strategy=key.strategy,
+        seed=key.seed,
+        success=success and not fault and not outcome.sim_fault,
+        fastened=fastened and not fault,
+        translation_error=outcome.translation_error,
+        rotation_error=outcome.rotation_error,
+        steps=steps,
+        wall_time=wall,
+        perturbation=protocol.perturbation,
+        sim_fault=outcome.sim_fault,
+        model_sha=model_fingerprint(key.strategy),
+        sim_version=simulation_version(key.task, operation_type),
+        seal=seal_id(secret),
+        strategy_fault=fault,
+        protocol=protocol.name,
+        protocol_sha=protocol.sha,
+        completed=completed,
     )
 
 

@@ -13,9 +13,9 @@ import mujoco
 import numpy as np
 
 from ..env import AssemblyEnv
-from ..mechanics import body_pose, release, set_weld
 from ..strategies import Oracle, run_episode
 from ..task import load_task
+from ..welds import body_pose, release, set_weld
 
 #: (force N, torque N m) per task; the default for other tasks is the furniture's.
 TASK_LOADS = {"plane": (5.0, 0.05), "lego_figure": (2.0, 0.005)}

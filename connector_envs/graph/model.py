@@ -10,6 +10,8 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal, get_args
 
+from ..errors import ConnectorEnvsError
+
 SCHEMA_VERSION = 1
 
 ConnectionType = Literal["mortise_tenon", "dowel", "screw"]
@@ -35,7 +37,7 @@ UNIT_TOLERANCE = 1e-6
 LAYOUT_TOLERANCE = 1e-9
 
 
-class GraphError(ValueError):
+class GraphError(ConnectorEnvsError, ValueError):
     """An assembly graph is malformed; the message starts with the JSON path of the offending field."""
 
     def __init__(self, path: str, message: str):

@@ -87,11 +87,6 @@ def _post_order(g: AssemblyGraph) -> list[str]:
     return order
 
 
-def _between(groups: dict[str, _Group], edge: ConnectionEdge, fixed: _Group, held: _Group) -> bool:
-    a, b = groups[edge.nodes[0]], groups[edge.nodes[1]]
-    return (a is fixed and b is held) or (a is held and b is fixed)
-
-
 def _sides(
     g: AssemblyGraph, inst: ConnectionInstance, edge: ConnectionEdge, fixed: _Group
 ) -> tuple[AttachmentRef, AttachmentRef]:

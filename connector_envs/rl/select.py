@@ -21,6 +21,7 @@ from ..benchmark import FIRST_LEADERBOARD_SEED, VALIDATION_SEED, load_records, r
 from ..benchmark.records import is_current
 from ..protocol import Protocol
 from ..registry import ENV_IDS
+from ..strategies.names import policy_name
 from ..strategies.policy_files import trained_protocol
 
 _STEPS = re.compile(r"model_(\d+)_steps\.zip$")
@@ -95,7 +96,7 @@ def select_checkpoint(
     if perturbation is not None:
         validation = validation.with_settings(perturbation=float(perturbation))
     bound = validation.perturbation
-    names = [f"policy:{path}" for _, path in models]
+    names = [policy_name(path) for _, path in models]
     out = run / "selection"
     run_leaderboard(
         out,

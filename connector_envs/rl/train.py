@@ -8,6 +8,7 @@ from __future__ import annotations
 import inspect
 import math
 import sys
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -16,6 +17,7 @@ import numpy as np
 import yaml
 
 from ..benchmark.seeds import EVAL_SEED_BASE, FIRST_LEADERBOARD_SEED, SEED_STRIDE
+from ..errors import ConnectorEnvsError
 from ..protocol import PAPER, Protocol
 from ..registry import ENV_IDS
 from ..strategies.policy_files import ObservationStats, convert_run, trained_protocol
@@ -32,7 +34,7 @@ ALGOS = ("ppo", "sac", "recurrent_ppo")
 MAX_ENVS = 9
 
 
-class ConfigError(ValueError):
+class ConfigError(ConnectorEnvsError, ValueError):
     """A bad hyperparameter file or entry; the message lists the valid names."""
 
 
@@ -216,78 +218,6 @@ def make_vec_env(
     return SubprocVecEnv(fns) if vec == "subproc" else DummyVecEnv(fns)
 
 
-def _callbacks(
-    out: Path,
-    total: int,
-    curriculum: dict[str, float] | None,
-    eval_env: Any,
-    eval_freq: int,
-    n_eval: int,
-    progress: bool,
-    start: int = 0,
-) -> list[Any]:
-    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
-
-    class Progress(BaseCallback):
-        def _on_training_start(self) -> None:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, initial=start, desc="train", disable=not progress)
-
-        def _on_step(self) -> bool:
-            # on-policy algorithms stop at a rollout boundary, a little past ``total``
-            self.bar.update(max(0, min(self.training_env.num_envs, total - self.bar.n)))
-            return True
-
-        def _on_training_end(self) -> None:
-            self.bar.close()
-
-    class Curriculum(BaseCallback):
-        """Hidden perturbation from ``start`` to ``end`` (m) over the first ``fraction`` of training."""
-
-        def _on_step(self) -> bool:
-            assert curriculum is not None
-            f = min(1.0, self.num_timesteps / max(1.0, curriculum["fraction"] * total))
-            value = curriculum["start"] + f * (curriculum["end"] - curriculum["start"])
-            self.training_env.env_method("set_perturbation", value)
-            self.logger.record("train/perturbation", value)
-            return True
-
-    cbs: list[Any] = [
-        Progress(),
-        # checkpoints/model_N_steps.zip beside model_vecnormalize_N_steps.pkl (SB3 writes pickles; the run
-        # converts them to .npz when it ends, and TrainedPolicy reads only .npz)
-        CheckpointCallback(
-            max(eval_freq, 1000), str(out / "checkpoints"), name_prefix="model", save_vecnormalize=True
-        ),
-    ]
-    if curriculum:
-        cbs.append(Curriculum())
-
-    class SaveBestStats(BaseCallback):
-        """best_model.zip gets the observation statistics it was evaluated with (best_model_vecnormalize.npz)."""
-
-        def _on_step(self) -> bool:
-            vec = self.model.get_vec_normalize_env()
-            if vec is not None:
-                ObservationStats.of(vec).save(out / "best_model_vecnormalize.npz")
-            return True
-
-    if eval_env is not None:
-        cbs.append(
-            EvalCallback(
-                eval_env,
-                n_eval_episodes=n_eval,
-                eval_freq=eval_freq,
-                best_model_save_path=str(out),
-                log_path=str(out / "eval"),
-                deterministic=True,
-                callback_on_new_best=SaveBestStats(),
-            )
-        )
-    return cbs
-
-
 def train(
     env_id: str,
     operation: int,
@@ -330,17 +260,91 @@ def train(
         ConfigError: bad settings, or a ``resume_from`` model of another run kind, without its
             statistics, or already trained ``steps`` or more.
     """
-    from stable_baselines3.common.logger import Logger, make_output_format
-    from stable_baselines3.common.vec_env import VecNormalize
+    import stable_baselines3  # noqa: F401  (the rl extra: a missing one is reported before any check)
 
+    _check_arguments(env_id, steps, torch_threads)
+    run = run_settings(algo, env_id, hyperparams, residual, seed, protocol)
+    import torch
+
+    done = (
+        0
+        if resume_from is None
+        else _resume_point(Path(resume_from), env_id, operation, algo, run.inputs, steps)
+    )
+    torch.set_num_threads(torch_threads)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    env, eval_env = _training_envs(env_id, operation, seed, vec, run)
+    model = _build_model(algo, env, seed, run)
+    steps = _whole_rollouts(model, algo, run.n_envs, steps, done)
+    _set_logger(model, out, run.params)
+    if resume_from is not None:
+        _load_resumed(model, env if run.normalize else None, Path(resume_from), done)
+    from .callbacks import ShareStats, training_callbacks
+
+    callbacks = training_callbacks(
+        out, steps, run.curriculum, eval_env, max(eval_freq // run.n_envs, 1), n_eval, progress, start=done
+    )
+    if run.normalize:
+        callbacks.insert(0, ShareStats(env, eval_env))  # evaluate with the training statistics
+    # written first, so that checkpoints of a run that is stopped early can be evaluated
+    resumed = {"model": str(resume_from), "steps": done} if resume_from is not None else None
+    write_run_config(out, env_id, operation, algo, steps, seed, run.used(), run.inputs, resumed)
+    model.learn(total_timesteps=steps - done, callback=callbacks, reset_num_timesteps=resume_from is None)
+    _save_run(model, env, out, run.normalize)
+    env.close()
+    eval_env.close()
+    return out / "model.zip"
+
+
+def _check_arguments(env_id: str, steps: Any, torch_threads: Any) -> None:
     if env_id not in ENV_IDS:
         raise ConfigError(f"unknown env {env_id!r}; valid: {', '.join(ENV_IDS)}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ConfigError(f"steps must be a whole number >= 1, got {steps!r}")
     if isinstance(torch_threads, bool) or not isinstance(torch_threads, int) or torch_threads < 1:
         raise ConfigError(f"torch_threads must be a whole number >= 1, got {torch_threads!r}")
+
+
+@dataclass
+class RunSettings:
+    """A run's settings from its hyperparameters: the algorithm's own (``params``, what its constructor
+    takes) and the run's (``n_envs``, ``normalize``, ``curriculum``, ``env_kwargs``, the policy inputs)."""
+
+    params: dict[str, Any]
+    n_envs: int
+    normalize: bool
+    curriculum: dict[str, float] | None
+    env_kwargs: dict[str, Any]
+    inputs: PolicyInputs
+
+    def used(self) -> dict[str, Any]:
+        """The hyperparameters as ``config.yml`` records them."""
+        return {
+            **self.params,
+            "n_envs": self.n_envs,
+            "normalize": self.normalize,
+            "curriculum": self.curriculum,
+            **({"env_kwargs": self.env_kwargs} if self.env_kwargs else {}),
+        }
+
+
+def run_settings(
+    algo: str,
+    env_id: str,
+    hyperparams: str | Path | None,
+    residual: str | None,
+    seed: int,
+    protocol: Protocol | None,
+) -> RunSettings:
+    """The settings of a run of ``algo`` on ``env_id`` (:func:`load_hyperparams`; ``protocol``'s changes of
+    the paper's go under the file's ``env_kwargs``), checked.
+
+    Raises:
+        ConfigError: an unknown algorithm, a seed or ``n_envs`` out of range, bad policy inputs.
+    """
     params = load_hyperparams(algo, env_id, hyperparams, residual=residual is not None)
-    cls = _algo_class(algo)
+    _algo_class(algo)
     n_envs = int(params.pop("n_envs", 1))
     # every episode of training and of the evaluation callback comes from seeds the leaderboard never
     # uses: training streams seed + 1000 * rank, the callback's stream EVAL_SEED_BASE + seed
@@ -364,36 +368,47 @@ def train(
         raise ConfigError(
             f"privileged_critic needs algo ppo with policy MlpPolicy, got {algo} with {params.get('policy')}"
         )
-    import torch
+    return RunSettings(params, n_envs, normalize, curriculum, env_kwargs, inputs)
 
-    done = (
-        0 if resume_from is None else _resume_point(Path(resume_from), env_id, operation, algo, inputs, steps)
-    )
-    torch.set_num_threads(torch_threads)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    gamma = float(params.get("gamma", 0.99))  # SB3's default for every algorithm here
-    env = make_vec_env(env_id, operation, n_envs, seed, vec, inputs, env_kwargs, gamma)
+
+def _training_envs(env_id: str, operation: int, seed: int, vec: str, run: RunSettings) -> tuple[Any, Any]:
+    """The training envs and the evaluation callback's (normalised, the latter's rewards not)."""
+    gamma = float(run.params.get("gamma", 0.99))  # SB3's default for every algorithm here
+    env = make_vec_env(env_id, operation, run.n_envs, seed, vec, run.inputs, run.env_kwargs, gamma)
     eval_env = make_vec_env(
-        env_id, operation, 1, EVAL_SEED_BASE + seed, inputs=inputs, env_kwargs=env_kwargs, gamma=gamma
+        env_id, operation, 1, EVAL_SEED_BASE + seed, inputs=run.inputs, env_kwargs=run.env_kwargs, gamma=gamma
     )
-    if normalize:
+    if run.normalize:
+        from stable_baselines3.common.vec_env import VecNormalize
+
         env = VecNormalize(env, norm_obs=True, norm_reward=True, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
+    return env, eval_env
+
+
+def _build_model(algo: str, env: Any, seed: int, run: RunSettings) -> Any:
+    """The algorithm's model on ``env``, from the run's parameters (a learning-rate schedule built, the
+    asymmetric policy for a privileged critic)."""
+    params = run.params
     # constructor arguments that are not the file's values as written
     overrides = (
         {"learning_rate": learning_rate_schedule(params["learning_rate"])}
         if isinstance(params.get("learning_rate"), dict)
         else {}
     )
-    if inputs.privileged_critic:  # the config keeps "MlpPolicy": evaluation rebuilds the actor alone
+    if run.inputs.privileged_critic:  # the config keeps "MlpPolicy": evaluation rebuilds the actor alone
         from .privileged import PRIVILEGED_SIZE, asymmetric_policy_class
 
         actor_inputs = env.observation_space.shape[0] - PRIVILEGED_SIZE
         overrides["policy"] = asymmetric_policy_class()
         overrides["policy_kwargs"] = {**(params.get("policy_kwargs") or {}), "actor_inputs": actor_inputs}
-    model = cls(env=env, seed=seed, verbose=0, **{**params, **overrides})
-    rollout = int(getattr(model, "n_steps", 0) or 0) * n_envs  # on-policy algorithms learn in whole rollouts
+    return _algo_class(algo)(env=env, seed=seed, verbose=0, **{**params, **overrides})
+
+
+def _whole_rollouts(model: Any, algo: str, n_envs: int, steps: int, done: int) -> int:
+    """``steps`` rounded up to whole rollouts past ``done`` (on-policy algorithms learn in whole rollouts),
+    with a note when that changes it."""
+    rollout = int(getattr(model, "n_steps", 0) or 0) * n_envs
     if rollout and (steps - done) % rollout:
         asked, steps = steps, done + -(-(steps - done) // rollout) * rollout
         print(
@@ -401,46 +416,27 @@ def train(
             f"{steps} steps ({asked} asked); the progress bar, config.yml and the model say {steps}",
             file=sys.stderr,
         )
-    # progress.csv always; TensorBoard events too when the hyperparameters name a tensorboard_log folder
-    # (SB3 would set its own logger from it, which the CSV logger replaces: both, then)
+    return steps
+
+
+def _set_logger(model: Any, out: Path, params: dict[str, Any]) -> None:
+    """progress.csv always; TensorBoard events too when the hyperparameters name a tensorboard_log folder
+    (SB3 would set its own logger from it, which the CSV logger replaces: both, then)."""
+    from stable_baselines3.common.logger import Logger, make_output_format
+
     formats = [make_output_format("csv", str(out))]
     if params.get("tensorboard_log"):
         formats.append(make_output_format("tensorboard", str(Path(params["tensorboard_log"]) / out.name)))
     model.set_logger(Logger(str(out), formats))
 
-    if resume_from is not None:
-        _load_resumed(model, env if normalize else None, Path(resume_from), done)
-    callbacks = _callbacks(
-        out, steps, curriculum, eval_env, max(eval_freq // n_envs, 1), n_eval, progress, start=done
-    )
-    if normalize:
-        from stable_baselines3.common.callbacks import BaseCallback
 
-        class ShareStats(BaseCallback):  # evaluate with the training statistics
-            def _on_step(self) -> bool:
-                eval_env.obs_rms = env.obs_rms
-                return True
-
-        callbacks.insert(0, ShareStats())
-    # written first, so that checkpoints of a run that is stopped early can be evaluated
-    used = {
-        **params,
-        "n_envs": n_envs,
-        "normalize": normalize,
-        "curriculum": curriculum,
-        **({"env_kwargs": env_kwargs} if env_kwargs else {}),
-    }
-    resumed = {"model": str(resume_from), "steps": done} if resume_from is not None else None
-    write_run_config(out, env_id, operation, algo, steps, seed, used, inputs, resumed)
-    model.learn(total_timesteps=steps - done, callback=callbacks, reset_num_timesteps=resume_from is None)
+def _save_run(model: Any, env: Any, out: Path, normalize: bool) -> None:
+    """``model.zip``, its observation statistics as ``.npz`` (the checkpoints' too) and the learning curve."""
     model.save(out / "model.zip")
     if normalize:
         ObservationStats.of(env).save(out / "vecnormalize.npz")
     convert_run(out, warn=False)  # the checkpoints' statistics, pickled by SB3 in this process
     plot_learning_curve(out)
-    env.close()
-    eval_env.close()
-    return out / "model.zip"
 
 
 def _resume_point(
@@ -472,7 +468,7 @@ def _resume_point(
 def _load_resumed(model: Any, vec_normalize: Any, source: Path, done: int) -> None:
     """``source``'s weights, optimiser state, step count and observation statistics into ``model`` (and
     ``vec_normalize``)."""
-    from ..strategies.learned import normalization_stats_for
+    from ..strategies.shipped import normalization_stats_for
 
     model.set_parameters(str(source))  # tensors only (weights_only): nothing is unpickled
     model.num_timesteps = done

@@ -43,7 +43,9 @@ from typing import Any
 import numpy as np
 
 from ..contract import ACTION_SIZE, public
+from ..errors import ConnectorEnvsError
 from . import sandbox
+from .names import parse_strategy_name
 from .search import STRATEGIES
 
 #: Seconds a child may take to answer one message before it is killed (a hung strategy fails its trial).
@@ -59,53 +61,26 @@ ACT = b"a"
 SPIN = 0.0003
 
 
-class StrategyError(RuntimeError):
+class StrategyError(ConnectorEnvsError, RuntimeError):
     """The strategy's process failed, hung or answered something that is not an action."""
 
 
-#: The strategy names a leaderboard takes, as error messages list them.
-VALID_NAMES = f"{', '.join(STRATEGIES)}, policy:PATH/model.zip, policy:NAME (shipped) or py:module:Class"
-
-
-def is_strategy_name(name: str) -> bool:
-    """A scripted strategy's name, ``policy:PATH`` or ``py:module:Class``."""
-    if name in STRATEGIES or name.startswith("policy:"):
-        return True
-    try:
-        py_target(name)
-    except KeyError:
-        return False
-    return True
-
-
-def py_target(name: str) -> tuple[str, str]:
-    """``(module, class)`` of a ``py:module:Class`` strategy name.
-
-    Raises:
-        KeyError: not such a name (the message lists the valid ones).
-    """
-    module, sep, cls = name.removeprefix("py:").partition(":")
-    if not name.startswith("py:") or not sep or not module or not cls or ":" in cls:
-        raise KeyError(f"unknown strategy {name!r}; valid: {VALID_NAMES}")
-    return module, cls
-
-
 def make_strategy(name: str, seed: int) -> Any:
-    """A fresh strategy by leaderboard name, seeded.
+    """A fresh strategy by leaderboard name (:mod:`.names`), seeded.
 
     Raises:
-        KeyError: not a valid name (the message lists the valid ones).
+        UnknownStrategyError: not a valid name (the message lists the valid ones); a ``KeyError``.
         FileNotFoundError: ``policy:PATH`` names no file.
         ImportError / AttributeError: ``py:module:Class`` cannot be imported.
     """
-    if name in STRATEGIES:
+    parsed = parse_strategy_name(name)
+    if parsed.kind == "builtin":
         return STRATEGIES[name](seed=seed)
-    if name.startswith("policy:"):
+    if parsed.kind == "policy":
         from .learned import TrainedPolicy
 
-        return TrainedPolicy(name.removeprefix("policy:"), seed=seed)
-    module, cls = py_target(name)
-    return getattr(importlib.import_module(module), cls)(seed=seed)
+        return TrainedPolicy(parsed.target, seed=seed)
+    return getattr(importlib.import_module(parsed.module), parsed.cls)(seed=seed)
 
 
 def _serve(
@@ -159,9 +134,10 @@ def _warm(name: str) -> None:  # pragma: no cover - runs in the child process
     the trial constructs it once), a policy's network (read once per process; importing torch and reading
     the file is most of a policy trial's start). A failure is left for the trial to report."""
     try:
-        if name.startswith("py:"):
-            importlib.import_module(py_target(name)[0])
-        elif name.startswith("policy:"):
+        parsed = parse_strategy_name(name)
+        if parsed.kind == "py":
+            importlib.import_module(parsed.module)
+        elif parsed.kind == "policy":
             make_strategy(name, 0)
     except Exception:
         pass
@@ -225,10 +201,11 @@ def readable_for(name: str) -> tuple[str, ...]:
     """What the process of strategy ``name`` may read (:func:`sandbox.read_roots`, and a policy's folder and
     the one above it, where its run's config lives). Found once per name and process (~0.6 ms a trial)."""
     extra: list[Path] = []
-    if name.startswith("policy:"):
+    parsed = parse_strategy_name(name)
+    if parsed.kind == "policy":
         from .shipped import resolve_policy
 
-        model = resolve_policy(name.removeprefix("policy:")).resolve()
+        model = resolve_policy(parsed.target).resolve()
         extra = [model.parent, model.parent.parent]
     return tuple(str(p) for p in sandbox.read_roots(extra))
 
@@ -431,8 +408,7 @@ class IsolatedStrategy:
     def __init__(
         self, name: str, seed: int = 0, deadline: float | None = None, next_name: str | None = None
     ) -> None:
-        if not is_strategy_name(name):
-            raise KeyError(f"unknown strategy {name!r}; valid: {VALID_NAMES}")
+        parse_strategy_name(name)  # raises, listing the valid names
         self.name = name
         self.deadline = time.monotonic() + TRIAL_TIMEOUT if deadline is None else deadline
         # CPU seconds: a backstop behind the wall-clock cap, never before it (twice the trial's time, and at

@@ -43,7 +43,6 @@ The base strategy sees what every strategy sees: the observation and :data:`PUBL
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from functools import lru_cache
@@ -54,9 +53,10 @@ import numpy as np
 
 from ..contract import MAX_TRANSLATION, OBS, OBS_SIZE, public, screw_engaged
 from .base import screw_pitch, screw_turn
+from .names import policy_name
 from .policy_files import ObservationStats, UnsafePolicyFile, load_actor, load_policy, run_config
 from .search import STRATEGIES
-from .shipped import resolve_policy
+from .shipped import normalization_stats_for, resolve_policy, stats_file_names
 
 
 @dataclass(frozen=True)
@@ -197,32 +197,6 @@ def _network(
     return load_policy(model, saved.get("algo"), hyper.get("policy_kwargs")), normalization
 
 
-_CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
-
-
-def _stats_candidates(model: Path) -> list[Path]:
-    m = _CHECKPOINT.match(model.name)
-    if m:
-        return [model.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps")]
-    return [model.with_name(f"{model.stem}_vecnormalize"), model.parent / "vecnormalize"]
-
-
-def _stats_names(model: Path) -> str:
-    return " or ".join(f"{stem.name}.npz" for stem in _stats_candidates(model))
-
-
-def normalization_stats_for(model: Path) -> Path | None:
-    """The observation statistics saved with ``model``: ``PREFIX_vecnormalize_N_steps.npz`` beside a
-    checkpoint ``PREFIX_N_steps.zip``, ``best_model_vecnormalize.npz`` beside the evaluation callback's
-    ``best_model.zip`` (the statistics it was evaluated with), otherwise the run's final
-    ``vecnormalize.npz``; a legacy ``.pkl`` where no ``.npz`` is; None when there are none."""
-    for stem in _stats_candidates(model):
-        for suffix in (".npz", ".pkl"):
-            if stem.with_suffix(suffix).exists():
-                return stem.with_suffix(suffix)
-    return None
-
-
 class TrainedPolicy:
     """Acts with a saved model (deterministically), normalising observations with the statistics saved
     beside it (:func:`normalization_stats_for`) when there are any, and seeing the env through the
@@ -245,14 +219,14 @@ class TrainedPolicy:
 
     def __init__(self, path: str | Path, seed: int = 0):
         self.path = resolve_policy(path)
-        self.name = f"policy:{path}"
+        self.name = policy_name(path)
         _, saved = run_config(self.path)
         stats = normalization_stats_for(self.path)
         if stats is None and (saved.get("hyperparams") or {}).get("normalize"):
             # the network was trained on normalised inputs: without its statistics it acts, wrongly
             raise FileNotFoundError(
                 f"{self.path} was trained with normalised observations and its statistics are missing "
-                f"(looked for {_stats_names(self.path)} beside it)"
+                f"(looked for {stats_file_names(self.path)} beside it)"
             )
         if stats is not None and stats.suffix == ".pkl":
             raise UnsafePolicyFile(

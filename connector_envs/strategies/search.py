@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ..contract import ACTION_SIZE, MAX_TILT, MAX_TRANSLATION, OBS, screw_engaged
+from ..contract import ACTION_SIZE, MAX_TILT, MAX_TRANSLATION, OBS, SERVO_LAG, screw_engaged
 from .base import screw_pitch, screw_turn
 
 #: Each scripted strategy's version (its class's ``version``), in every record it makes (``model_sha``):
@@ -93,10 +93,6 @@ ENTRY = 1.0e-3
 LATERAL_FORCE = 1.0
 FORCE_STIFFNESS = 5000.0
 FINE_STEP = 0.6e-3
-#: The gripper servo's translational stiffness (N/m: how far its target must lead to push with a force)
-#: and how far its target may lead the flange (m): the robot's controller, which a strategy may know.
-SERVO_STIFFNESS = 4000.0
-SERVO_LAG = 0.004
 #: How far below the held part the servo target is held while pushing in contact (m): the push's force
 #: is SERVO_STIFFNESS times this.
 PRESS = 0.003

@@ -6,7 +6,8 @@ Each lives in ``policies/NAME/`` (the repository root in a checkout, ``connector
 the wheel): ``model.zip`` holding only what :class:`~connector_envs.strategies.learned.TrainedPolicy`
 reads (SB3's ``data`` and ``policy.pth``; no optimizer state), its observation statistics
 ``vecnormalize.npz``, the training run's ``config.yml`` and ``card.yml`` (where it came from: the run's
-model and that file's sha256). :func:`package_policy` makes such a folder from a training run.
+model and that file's sha256). :func:`package_policy` makes such a folder from a training run;
+:func:`normalization_stats_for` finds the observation statistics saved beside any model.
 """
 
 from __future__ import annotations
@@ -27,6 +28,34 @@ from .policy_files import run_config, trained_perturbation
 NAME = re.compile(r"^[a-z0-9][a-z0-9-]*$")
 #: The members of an SB3 zip that loading a policy needs (the rest is optimizer state and system info).
 KEPT_MEMBERS = ("data", "policy.pth", "_stable_baselines3_version")
+
+
+#: A checkpoint's file name (``PREFIX_N_steps.zip``), whose statistics are ``PREFIX_vecnormalize_N_steps``.
+_CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
+
+
+def _stats_candidates(model: Path) -> list[Path]:
+    m = _CHECKPOINT.match(model.name)
+    if m:
+        return [model.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps")]
+    return [model.with_name(f"{model.stem}_vecnormalize"), model.parent / "vecnormalize"]
+
+
+def stats_file_names(model: Path) -> str:
+    """The ``.npz`` names :func:`normalization_stats_for` looks for beside ``model`` (for error messages)."""
+    return " or ".join(f"{stem.name}.npz" for stem in _stats_candidates(model))
+
+
+def normalization_stats_for(model: Path) -> Path | None:
+    """The observation statistics saved with ``model``: ``PREFIX_vecnormalize_N_steps.npz`` beside a
+    checkpoint ``PREFIX_N_steps.zip``, ``best_model_vecnormalize.npz`` beside the evaluation callback's
+    ``best_model.zip`` (the statistics it was evaluated with), otherwise the run's final
+    ``vecnormalize.npz``; a legacy ``.pkl`` where no ``.npz`` is; None when there are none."""
+    for stem in _stats_candidates(model):
+        for suffix in (".npz", ".pkl"):
+            if stem.with_suffix(suffix).exists():
+                return stem.with_suffix(suffix)
+    return None
 
 
 def shipped_policies() -> dict[str, Path]:
@@ -76,8 +105,6 @@ def package_policy(model: Path, name: str, root: Path, description: str) -> Path
     Raises:
         ValueError: a bad name, or a model without a run config or observation statistics.
     """
-    from .learned import normalization_stats_for
-
     if not NAME.match(name):
         raise ValueError(f"a policy name is lower-case letters, digits and dashes, got {name!r}")
     folder, _ = run_config(model)
