@@ -21,7 +21,9 @@ $(STAMP): pyproject.toml constraints.txt
 run: $(STAMP)
 	$(BIN)/connector-envs leaderboard --trials 5 --workers 2 --out out/leaderboard --reference baselines/leaderboard-full
 
-# The full protocol of the paper (100 trials per operation); resumes the committed baselines/ run, hours on 2 cores.
+# The full protocol of the paper (100 trials per operation, 21 200 trials); resumes the committed baselines/ run.
+# Measured 1 h 13 min on 2 cores before each trial had a confined process of its own (docs/benchmarks.md); the plan
+# printed first estimates it with that.
 leaderboard-full: $(STAMP)
 	$(BIN)/connector-envs leaderboard --trials 100 --workers 2 --out baselines/leaderboard-full
 

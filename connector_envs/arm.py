@@ -44,6 +44,7 @@ import mujoco
 import numpy as np
 
 from .contract import SERVO_LAG, SERVO_STIFFNESS
+from .errors import ConnectorEnvsError
 from .geometry import Pose, rotation_vector
 from .gripper import add_wrench_sensors
 
@@ -54,7 +55,7 @@ TORQUE_LIMITS = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 NOMINAL_GRASP = np.array([0.5, 0.0, 0.333])
 
 
-class MissingArmModel(ImportError):
+class MissingArmModel(ConnectorEnvsError, ImportError):
     """The Panda's model files come with the ``arm`` extra (gymnasium-robotics)."""
 
 

@@ -532,8 +532,8 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument(
         "--trials",
         type=int,
-        help="trials per operation and strategy: 100 is the paper's protocol (hours), 5 a quick table; "
-        "required for a new --out (a resumed one remembers it)",
+        help="trials per operation and strategy: 100 is the paper's protocol (21 200 trials; the plan printed "
+        "first says how long), 5 a quick table; required for a new --out (a resumed one remembers it)",
     )
     _add_protocol_arguments(
         lb,

@@ -36,7 +36,7 @@ from tqdm import tqdm
 
 from .benchmark.seeds import FIRST_LEADERBOARD_SEED, env_seed
 from .protocol import Protocol, get_protocol
-from .registry import TASK_INFO
+from .registry import TASK_INFO, task_name
 from .strategies import Episode, HideGroundTruth
 from .strategies.isolated import make_strategy
 
@@ -114,8 +114,7 @@ def collect(
     import minari
     from minari.data_collector import EpisodeBuffer
 
-    if task not in TASK_INFO:
-        raise ValueError(f"unknown task {task!r}; valid: {', '.join(TASK_INFO)}")
+    task_name(task, env_ids=False, folders=False)  # an UnknownTaskError (a ValueError) lists the valid ones
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     if seed < 0 or seed + episodes > FIRST_LEADERBOARD_SEED:

@@ -10,7 +10,8 @@ The same simulation as :class:`~connector_envs.env.AssemblyEnv` (its keyword arg
 dm_env's conventions: observations are a dict of the named channels of
 :data:`~connector_envs.contract.OBSERVATION_STRUCTURE` (float32), the first step of an episode has no
 reward, and an operation that runs out of its step budget ends with discount 1 (a truncation, the episode
-could have gone on) while success ends with discount 0. Episode ``k`` resets with seed ``seed + k``. The
+could have gone on), as does a simulator fault, while an operation whose connections all fasten ends with
+discount 0, whether or not it meets the success thresholds. Episode ``k`` resets with seed ``seed + k``. The
 ground truth stays where the Gymnasium env keeps it (``env.gym_env.unwrapped``), never in the timestep.
 
 Needs the ``dm`` extra (``pip install 'connector-envs[dm]'``).

@@ -13,7 +13,6 @@ import os
 import sys
 from collections.abc import Sequence
 from dataclasses import replace
-from pathlib import Path
 from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
@@ -33,6 +32,7 @@ from .contract import (
     observation_bound,
     observation_structure,
 )
+from .errors import ConnectorEnvsError
 from .faults import detect_fault
 from .geometry import Pose, quat, rotation_vector, yaw
 from .graph import Operation
@@ -41,7 +41,7 @@ from .mechanics import ConnectionMechanics, State
 from .model import LIP_BIT, PARKING, build_model, set_multiple_contact_points
 from .planning import OperationPlan, bounding_points, design_poses, plan_operation
 from .protocol import Protocol, get_protocol
-from .registry import TASKS
+from .registry import task_name
 from .rewards import reward_terms, zero_terms
 from .task import Task, load_task
 from .welds import body_pose, pose_error, release, set_weld, welded_groups
@@ -226,10 +226,8 @@ class AssemblyEnv(gym.Env):
         image_height: int = 64,
         robot: str | None = None,
     ):
-        if isinstance(task, str) and task not in TASKS and not Path(task).is_dir():
-            raise ValueError(
-                f"unknown task {task!r}; valid tasks: {', '.join(TASKS)} (or a Task or a task folder)"
-            )
+        if isinstance(task, str):
+            task_name(task, env_ids=False)  # a shipped task or a task folder (UnknownTaskError lists them)
         if isinstance(operation, np.integer):
             operation = int(operation)
         self.task = load_task(task) if isinstance(task, str | os.PathLike) else task
@@ -857,7 +855,7 @@ class AssemblyEnv(gym.Env):
             self._viewer = None
 
 
-class NoDisplayError(RuntimeError):
+class NoDisplayError(ConnectorEnvsError, RuntimeError):
     """``render_mode="human"`` on a machine without a display."""
 
 

@@ -259,7 +259,7 @@ def build_spec(
         i for i in connectors if i.type == "screw" and i.attachment_1.part in keep and i.id not in fixed
     ):
         a1 = task.graph.part_by_id[inst.attachment_1.part].attachment_by_id[inst.attachment_1.point]
-        pitch = task.graph.connector_by_id[inst.connector or ""].pitch or 1.0
+        pitch = task.graph.connector_of(inst.id).pitch or 1.0
         slot = parked[inst.attachment_1.part].add_body(
             name=f"{inst.id}/slot", pos=list(a1.position), quat=quat(feature_frame(a1.normal))
         )
@@ -296,7 +296,7 @@ def build_spec(
                 parked[inst.attachment_1.part],
                 inst.id,
                 a1,
-                task.graph.connector_by_id[inst.connector or ""],
+                task.graph.connector_of(inst.id),
             )
 
     return spec, body_names, fixed
@@ -377,7 +377,7 @@ def _index(
             if inst.type != "screw" or f"slot/{inst.id}" not in eq_names:
                 continue
             hinge, slide = model.joint(f"{inst.id}/slot_hinge"), model.joint(f"{inst.id}/slot_slide")
-            pitch = task.graph.connector_by_id[inst.connector or ""].pitch or 1.0
+            pitch = task.graph.connector_of(inst.id).pitch or 1.0
             lips = [  # only a screw this scene fastens has a lip (add_thread_lip)
                 g
                 for k in range(LIP_PIECES)

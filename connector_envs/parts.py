@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from .errors import ConnectorEnvsError
 from .geometry import PIN_SEGMENTS, chamfer, feature_frame
 from .graph import Attachment
 
@@ -43,7 +44,7 @@ ZONE_FACTOR = 1.35
 Vec3 = tuple[float, float, float]
 
 
-class PartGeometryError(ValueError):
+class PartGeometryError(ConnectorEnvsError, ValueError):
     """A part's features do not fit its body (off a face, overlapping, too deep)."""
 
 

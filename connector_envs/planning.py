@@ -53,7 +53,7 @@ def bounding_points(task: Task, body: str) -> np.ndarray:
         pts += [c.cylinders[:, :3] + s * c.cylinders[:, 3:6] * c.cylinders[:, 7:8] for s in (-1, 1)]
         pts += list(c.convex)
         return np.concatenate([np.reshape(p, (-1, 3)) for p in pts if np.size(p)])
-    spec = g.connector_by_id[g.instance_by_id[body].connector or ""]
+    spec = g.connector_of(body)
     return np.array([[0, 0, -spec.length], [0, 0, spec.length]], dtype=float)
 
 
@@ -66,7 +66,7 @@ def held_attachment_size(task: Task, op: Operation) -> tuple[float, float]:
     if held.part in g.part_by_id:
         a = g.part_by_id[held.part].attachment_by_id[held.point]
         return a.diameter or 0.0, a.depth or 0.0
-    spec = g.connector_by_id[g.instance_by_id[held.part].connector or ""]
+    spec = g.connector_of(held.part)
     hole = g.part_by_id[fixed.part].attachment_by_id[fixed.point] if fixed.part in g.part_by_id else None
     return spec.diameter, (hole.depth or 0.0) if hole is not None else 0.0
 
@@ -120,7 +120,7 @@ def plan_operation(
     tip, lift, capture = 0.0, start_height, 0.0
     if screw is not None:
         inst = g.instance_by_id[screw]
-        connector = g.connector_by_id[inst.connector or ""]
+        connector = g.connector_of(inst.id)
         clamp = g.part_by_id[inst.attachment_2.part].attachment_by_id[inst.attachment_2.point].depth or 0.0
         tip, lift = connector.length - clamp, connector.length + start_height
         capture = thread_capture(connector.diameter)

@@ -68,7 +68,7 @@ def task_name(value: str | os.PathLike[str], env_ids: bool = True, folders: bool
         return name
     valid = ", ".join(TASKS) + (f", their Gymnasium ids ({', '.join(ENV_IDS)})" if env_ids else "")
     raise UnknownTaskError(
-        f"unknown task {str(value)!r}; valid: {valid}" + (" or a task folder" if folders else "")
+        f"unknown task {str(value)!r}; valid tasks: {valid}" + (" or a task folder" if folders else "")
     )
 
 
@@ -80,7 +80,7 @@ def check_tasks(names: Iterable[str]) -> None:
     """
     bad = [t for t in names if t not in TASKS]
     if bad:
-        raise UnknownTaskError(f"unknown tasks {bad}; valid: {', '.join(TASKS)}")
+        raise UnknownTaskError(f"unknown tasks {bad}; valid tasks: {', '.join(TASKS)}")
 
 
 def operation_budget(

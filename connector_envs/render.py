@@ -77,7 +77,7 @@ def exploded_poses(task: Task, factor: float = 0.8) -> tuple[dict[str, Pose], di
     out_conn = {}
     for iid, pose in connectors.items():
         inst = task.graph.instance_by_id[iid]
-        spec = task.graph.connector_by_id[inst.connector or ""]
+        spec = task.graph.connector_of(inst.id)
         shift = offset[inst.attachment_1.part] + pose.R[:, 2] * spec.length * 0.8
         out_conn[iid] = Pose(pose.R, pose.t + shift)
     return out_parts, out_conn

@@ -16,19 +16,22 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ConnectorEnvsError
 from .geometry import Pose
 from .graph import AssemblyGraph, load_graph
-from .registry import TASKS
+from .registry import TASKS, UnknownTaskError
 from .resources import assets_dir, graphs_dir
 
-__all__ = ["TASKS", "CollisionPieces", "ConnectorAsset", "Inertial", "PartAsset", "Task", "load_task"]
-
-
-class UnknownTaskError(KeyError):
-    """Raised for a task name that is not shipped; the message lists the valid names."""
-
-    def __str__(self) -> str:
-        return str(self.args[0])
+__all__ = [
+    "TASKS",
+    "CollisionPieces",
+    "ConnectorAsset",
+    "Inertial",
+    "PartAsset",
+    "Task",
+    "UnknownTaskError",
+    "load_task",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,7 +109,7 @@ class Task:
 UNVERIFIED_ENV = "CONNECTOR_ENVS_UNVERIFIED_ASSETS"
 
 
-class TaskIntegrityError(ValueError):
+class TaskIntegrityError(ConnectorEnvsError, ValueError):
     """A task folder's files differ from the sha256 hashes its ``manifest.json`` records."""
 
 
@@ -179,7 +182,7 @@ def _pose(d: dict[str, Any]) -> Pose:
     return Pose(np.asarray(d["R"], dtype=float), np.asarray(d["t"], dtype=float))
 
 
-class TaskFolderError(ValueError):
+class TaskFolderError(ConnectorEnvsError, ValueError):
     """A task folder names a file outside itself (an absolute path, ``..`` or a symlink out)."""
 
 

@@ -127,11 +127,28 @@ def test_the_layer_check_catches_an_import_against_the_flow(tmp_path):
     assert len(found) == 3  # graph -> geometry and strategies -> strategies are fine
 
 
+def _type_checking_only(tree: ast.Module) -> set[int]:
+    """The ids of the nodes inside ``if TYPE_CHECKING:`` blocks: imports for annotations, never run."""
+    inside: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and (
+            (isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING")
+            or (isinstance(node.test, ast.Attribute) and node.test.attr == "TYPE_CHECKING")
+        ):
+            inside |= {id(n) for stmt in node.body for n in ast.walk(stmt)}
+    return inside
+
+
 def _module_imports(path: Path, package: Path) -> set[Path]:
-    """The project modules (files) a file imports, lazy imports inside functions too."""
+    """The project modules (files) a file imports when it runs: lazy imports inside functions too, not the
+    annotation-only imports of an ``if TYPE_CHECKING:`` block."""
     where = list(path.relative_to(package).parts[:-1])
     found = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    tree = ast.parse(path.read_text())
+    annotations_only = _type_checking_only(tree)
+    for node in ast.walk(tree):
+        if id(node) in annotations_only:
+            continue
         if isinstance(node, ast.ImportFrom) and node.level:
             base = where[: len(where) - (node.level - 1)]
             names = (
@@ -192,18 +209,8 @@ def _cycles(package: Path = PACKAGE) -> list[str]:
     return sorted(set(found))
 
 
-#: Cycles in modules other edits of this change own (to break there: flights.py importing the runner's
-#: trial_record and env_for; graph/model.py's lazy imports of the parser, the planner and the validator).
-KNOWN_CYCLES = {
-    "benchmark/flights.py -> benchmark/runner.py -> benchmark/flights.py",
-    "graph/model.py -> graph/parse.py -> graph/model.py",
-    "graph/model.py -> graph/plan.py -> graph/model.py",
-    "graph/model.py -> graph/validate.py -> graph/model.py",
-}
-
-
 def test_no_module_imports_one_that_imports_it_back():
-    assert [c for c in _cycles() if c not in KNOWN_CYCLES] == []
+    assert _cycles() == []
 
 
 def test_the_cycle_check_catches_direct_lazy_and_longer_cycles(tmp_path):
@@ -217,6 +224,11 @@ def test_the_cycle_check_catches_direct_lazy_and_longer_cycles(tmp_path):
     (tmp_path / "sub" / "p.py").write_text("from .q import r\nfrom .. import c\nfrom . import s\n")
     (tmp_path / "sub" / "q.py").write_text("import connector_envs.sub.s\n")
     (tmp_path / "sub" / "s.py").write_text("from connector_envs.sub.p import z\n")
+    # an import for annotations only is no cycle: the validator naming the graph's type
+    (tmp_path / "d.py").write_text("from .e import f\n")
+    (tmp_path / "e.py").write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .d import G\n"
+    )
     assert _cycles(tmp_path) == [
         "a.py -> b.py -> a.py",
         "sub/p.py -> sub/q.py -> sub/s.py -> sub/p.py",

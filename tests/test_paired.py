@@ -11,7 +11,19 @@ from connector_envs.benchmark.paired import paired_comparison, paired_markdown
 
 def rec(strategy: str, seed: int, success: bool, fault: str = "", op: int = 0) -> TrialRecord:
     return TrialRecord(
-        "plane", op, "dowel", strategy, seed, success, success, 0.0, 0.0, 10, 0.1, 0.003, fault
+        task="plane",
+        operation=op,
+        operation_type="dowel",
+        strategy=strategy,
+        seed=seed,
+        success=success,
+        fastened=success,
+        translation_error=0.0,
+        rotation_error=0.0,
+        steps=10,
+        wall_time=0.1,
+        perturbation=0.003,
+        sim_fault=fault,
     )
 
 

@@ -293,7 +293,21 @@ def test_every_trial_draws_its_own_offset():
 
 def test_simulator_faults_count_neither_as_success_nor_as_failure():
     def rec(i, ok, fault=""):
-        return TrialRecord("plane", 0, "dowel", "grid", i, ok, ok, 0.0, 0.0, 10, 0.1, 0.003, fault)
+        return TrialRecord(
+            task="plane",
+            operation=0,
+            operation_type="dowel",
+            strategy="grid",
+            seed=i,
+            success=ok,
+            fastened=ok,
+            translation_error=0.0,
+            rotation_error=0.0,
+            steps=10,
+            wall_time=0.1,
+            perturbation=0.003,
+            sim_fault=fault,
+        )
 
     clean = [rec(i, i < 6) for i in range(8)]  # 6 of 8
     board = aggregate(
@@ -313,7 +327,20 @@ def test_aggregate_task_means_and_wilson_intervals():
     the Wilson interval of 17 of 20 independent trials; an operation at 3/3 or 1/1 still has a width."""
 
     def rec(op, i, ok):
-        return TrialRecord("plane", op, "dowel", "grid", i, ok, ok, 0.0, 0.0, 10, 0.1, 0.003)
+        return TrialRecord(
+            task="plane",
+            operation=op,
+            operation_type="dowel",
+            strategy="grid",
+            seed=i,
+            success=ok,
+            fastened=ok,
+            translation_error=0.0,
+            rotation_error=0.0,
+            steps=10,
+            wall_time=0.1,
+            perturbation=0.003,
+        )
 
     records = [rec(0, i, i < 7) for i in range(10)] + [rec(1, i, True) for i in range(10)]
     board = aggregate(records)

@@ -2,7 +2,7 @@
 strategy process thinks (a step's crossing costs ~0.1-0.17 ms on a VM, most of it waiting for the other
 process to wake), the worker steps the other trial's env instead of waiting.
 
-Each trial keeps everything of its own: its env (a slot of :func:`~connector_envs.benchmark.runner.env_for`),
+Each trial keeps everything of its own: its env (a slot of :func:`~connector_envs.benchmark.trial_env.env_for`),
 its strategy's process, its seeds and its wall-clock cap; trials are deterministic for their seeds, so a
 trial's record is the one it has when run alone (tested), except ``wall_time``, which is the worker's time
 spent on it (its share, not the elapsed time while another trial shared the worker).
@@ -20,6 +20,7 @@ from ..protocol import Protocol
 from ..strategies.isolated import SPIN, TIMEOUT, IsolatedStrategy, StrategyError
 from .records import ASSEMBLY, TrialKey, TrialRecord
 from .seeds import env_seed, strategy_seed
+from .trial_env import env_for, trial_record
 
 #: Trials a worker keeps in flight: two hide the crossing behind the other trial's env step.
 IN_FLIGHT = 2
@@ -121,8 +122,6 @@ class _Flight:
             self.strategy.close()
 
     def record(self) -> TrialRecord:
-        from .runner import trial_record
-
         base = self.env.unwrapped
         return trial_record(self.key, base, self.protocol, self.secret, self.steps, self.spent, self.fault)
 
@@ -140,8 +139,6 @@ def run_in_flight(
     A trial is advanced only when its strategy has answered (or its cap or the answer's timeout has come),
     so a strategy that hangs holds up no other trial; while one trial has the worker, the others' caps move
     by as much."""
-    from .runner import env_for
-
     if in_flight < 1:
         raise ValueError(f"in_flight must be >= 1, got {in_flight}")
     queue = deque(enumerate(keys))

@@ -26,7 +26,7 @@ class TrialKey:
     seed: int
 
 
-@dataclass
+@dataclass(kw_only=True)
 class TrialRecord:
     """One trial's outcome from the ground truth. ``sim_fault`` is the reason the simulation was found
     unphysical (:mod:`connector_envs.faults`), ``""`` for a valid trial: a faulted trial counts neither as

@@ -4,7 +4,6 @@ and batches of them on a process pool, a thread pool or Ray."""
 from __future__ import annotations
 
 import os
-import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
@@ -12,16 +11,16 @@ from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from ..env import AssemblyEnv
 from ..protocol import PAPER, Protocol
 from ..registry import operation_count
-from ..strategies import EachOperation, Episode, HideGroundTruth
+from ..strategies import EachOperation, Episode
 from ..strategies.isolated import TRIAL_TIMEOUT, IsolatedStrategy, StrategyError, close_spare, make_strategy
 from ..strategies.names import VALID_NAMES, UnknownStrategyError, is_strategy_name, parse_strategy_name
 from ..strategies.sandbox import die_with_parent
 from .flights import run_in_flight
-from .records import ASSEMBLY, TrialKey, TrialRecord, model_fingerprint, simulation_version
-from .seeds import env_seed, seal_id, strategy_seed, trial_seed
+from .records import ASSEMBLY, TrialKey, TrialRecord
+from .seeds import env_seed, strategy_seed, trial_seed
+from .trial_env import env_for, trial_record
 
 #: Parallel backends of :func:`run_batches`.
 BACKENDS = ("process", "thread", "ray")
@@ -52,21 +51,6 @@ def check_strategy_names(names: Sequence[str]) -> None:
             path = resolve_policy(name.target)  # raises, listing the shipped names
             if not zipfile.is_zipfile(path):  # read as bytes here; only the strategy's process loads it
                 raise ValueError(f"{path} is not a model file (not a zip archive: corrupt or cut short?)")
-
-
-_ENVS: dict[tuple[str, int, str, int, int], Any] = {}  # (task, operation, protocol hash, slot, thread) -> env
-
-
-def env_for(key: TrialKey, protocol: Protocol, slot: int = 0) -> Any:
-    """The env of ``key``'s operation (its whole assembly on the assembly track) under ``protocol``, behind
-    :class:`~connector_envs.strategies.HideGroundTruth`: one per operation, worker thread and ``slot`` (trials
-    in flight together each need their own, and two threads of the thread backend must never step one
-    MuJoCo data; building a model costs ~50 ms)."""
-    cache = (key.task, key.operation, protocol.sha, slot, threading.get_ident())
-    if cache not in _ENVS:
-        operation = None if key.operation == ASSEMBLY else key.operation
-        _ENVS[cache] = HideGroundTruth(AssemblyEnv(key.task, operation=operation, protocol=protocol))
-    return _ENVS[cache]
 
 
 def run_trial(
@@ -116,48 +100,6 @@ def run_trial(
         env.reset(seed=reset_seed)
     steps = episode.steps if episode is not None else 0  # the steps taken, also when the strategy failed
     return trial_record(key, env.unwrapped, protocol, secret, steps, time.perf_counter() - t0, fault)
-
-
-def trial_record(
-    key: TrialKey,
-    base: AssemblyEnv,
-    protocol: Protocol,
-    secret: bytes | None,
-    steps: int,
-    wall: float,
-    fault: str,
-) -> TrialRecord:
-    """The record of ``key``'s trial, ended in ``base`` (the unwrapped env: its ground truth, read by the
-    runner, never by the strategy) after ``steps`` steps and ``wall`` seconds; ``fault``: the strategy's."""
-    outcome = base.outcome()
-    success, fastened, completed = outcome.success, outcome.fastened, -1
-    assembly = key.operation == ASSEMBLY
-    if assembly:  # every operation, in the graph's order (the errors are those of the last one reached)
-        completed = base.operations_completed()
-        success = fastened = completed == len(base.task.graph.operations())
-    operation_type = "assembly" if assembly else outcome.operation_type
-    return TrialRecord(
-        task=key.task,
-        operation=key.operation,
-        operation_type=operation_type,
-        strategy=key.strategy,
-        seed=key.seed,
-        success=success and not fault and not outcome.sim_fault,
-        fastened=fastened and not fault,
-        translation_error=outcome.translation_error,
-        rotation_error=outcome.rotation_error,
-        steps=steps,
-        wall_time=wall,
-        perturbation=protocol.perturbation,
-        sim_fault=outcome.sim_fault,
-        model_sha=model_fingerprint(key.strategy),
-        sim_version=simulation_version(key.task, operation_type),
-        seal=seal_id(secret),
-        strategy_fault=fault,
-        protocol=protocol.name,
-        protocol_sha=protocol.sha,
-        completed=completed,
-    )
 
 
 def run_batch(

@@ -22,11 +22,12 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Protocol
 
+from ..errors import ConnectorEnvsError
 from ..graph import CONNECTION_TYPES, AssemblyGraph, ConnectionEdge, ConnectionInstance
 from .steps import Step
 
 
-class ExtractionParseError(ValueError):
+class ExtractionParseError(ConnectorEnvsError, ValueError):
     """A model's answer is not in the requested format; the message says what was expected."""
 
 

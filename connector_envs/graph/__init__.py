@@ -47,8 +47,9 @@ from .model import (
     Part,
     Stage,
     Vec3,
+    load_graph,
 )
-from .parse import graph_to_dict, load_graph
+from .parse import graph_to_dict
 from .validate import validate_graph
 
 __all__ = [

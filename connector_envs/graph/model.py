@@ -1,205 +1,79 @@
-"""The graph's data model: frozen dataclasses for parts, attachments, connectors, connection edges,
-joins and operations, the :class:`AssemblyGraph` with its lookups, and :class:`GraphError`."""
+"""The assembly graph: :class:`AssemblyGraph` (its parts, connectors, composition and connections, with
+their lookups, its validation, planning and JSON form) and :func:`load_graph`. The vocabulary it is made of
+is :mod:`.schema`'s (re-exported here); the rules are :mod:`.validate`'s, the planner :mod:`.plan`'s and the
+JSON reading :mod:`.parse`'s, none of which imports this module at run time.
+"""
 
 from __future__ import annotations
 
 import json
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Literal, get_args
+from typing import Any
 
-from ..errors import ConnectorEnvsError
+from .parse import graph_fields, graph_to_dict, parse_json, read_graph_data
+from .plan import plan_operations
+from .schema import (
+    ATTACHMENT_KINDS,
+    CONNECTION_TYPES,
+    CONNECTOR_TYPES,
+    KIND_PAIRS,
+    LAYOUT_TOLERANCE,
+    SCHEMA_VERSION,
+    STAGE_VERB,
+    TYPE_ABBREV,
+    UNIT_TOLERANCE,
+    Assembly,
+    Attachment,
+    AttachmentKind,
+    AttachmentRef,
+    ConnectionEdge,
+    ConnectionInstance,
+    ConnectionType,
+    ConnectorSpec,
+    ConnectorType,
+    GraphError,
+    Join,
+    Operation,
+    Part,
+    Stage,
+    Vec3,
+    describe_operation,
+)
+from .validate import validate_graph
 
-SCHEMA_VERSION = 1
-
-ConnectionType = Literal["mortise_tenon", "dowel", "screw"]
-ConnectorType = Literal["dowel", "screw"]
-AttachmentKind = Literal["hole", "peg", "tenon", "mortise", "screw_hole", "stud", "socket"]
-Stage = Literal["connector_insertion", "insertion", "fastening"]
-
-CONNECTION_TYPES: tuple[str, ...] = get_args(ConnectionType)
-CONNECTOR_TYPES: tuple[str, ...] = get_args(ConnectorType)
-ATTACHMENT_KINDS: tuple[str, ...] = get_args(AttachmentKind)
-
-#: Which attachment kinds may be mated by each connection type (unordered pairs).
-KIND_PAIRS: dict[str, frozenset[frozenset[str]]] = {
-    "mortise_tenon": frozenset(
-        {frozenset({"tenon", "mortise"}), frozenset({"stud", "socket"}), frozenset({"peg", "hole"})}
-    ),
-    "dowel": frozenset({frozenset({"hole"})}),
-    "screw": frozenset({frozenset({"screw_hole"})}),
-}
-
-#: Tolerance for "unit" normals and for comparing attachment layouts of equivalent parts.
-UNIT_TOLERANCE = 1e-6
-LAYOUT_TOLERANCE = 1e-9
-
-
-class GraphError(ConnectorEnvsError, ValueError):
-    """An assembly graph is malformed; the message starts with the JSON path of the offending field."""
-
-    def __init__(self, path: str, message: str):
-        self.path = path
-        super().__init__(f"{path}: {message}")
-
-
-Vec3 = tuple[float, float, float]
-
-
-@dataclass(frozen=True)
-class Attachment:
-    """An attachment point on a part: where a connector or a mating feature goes.
-
-    ``position`` (m) and unit ``normal`` are in the part's local frame; ``diameter`` and ``depth`` (m)
-    describe the feature (hole / peg / stud size and depth or height) where known.
-    """
-
-    id: str
-    kind: AttachmentKind
-    position: Vec3
-    normal: Vec3
-    diameter: float | None = None
-    depth: float | None = None
-
-
-@dataclass(frozen=True)
-class Part:
-    """An atomic part (a leaf node). ``geometry`` names its mesh / asset, relative to the task's folder."""
-
-    id: str
-    name: str
-    attachments: tuple[Attachment, ...] = ()
-    geometry: str | None = None
-
-    @cached_property
-    def attachment_by_id(self) -> dict[str, Attachment]:
-        return {a.id: a for a in self.attachments}
-
-
-@dataclass(frozen=True)
-class ConnectorSpec:
-    """A connector kind of the catalogue (e.g. an 8 x 30 mm dowel); every connection instance that
-    names it is one physical connector of this kind. Sizes in metres; ``pitch`` (m/turn) for screws."""
-
-    id: str
-    type: ConnectorType
-    diameter: float
-    length: float
-    pitch: float | None = None
-
-    def points(self) -> dict[str, tuple[Vec3, Vec3]]:
-        """The connector's own attachment points in its frame, ``name -> (position, normal)``."""
-        if self.type == "dowel":
-            return {"lower": ((0.0, 0.0, 0.0), (0.0, 0.0, -1.0)), "upper": ((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))}
-        return {"shank": ((0.0, 0.0, 0.0), (0.0, 0.0, -1.0))}
-
-
-@dataclass(frozen=True)
-class Assembly:
-    """A sub-assembly (an inner node) or the product (the root)."""
-
-    id: str
-    name: str
-
-
-@dataclass(frozen=True)
-class AttachmentRef:
-    """Names an attachment point: ``part`` is a part id (or a connector-instance id for a connector's own
-    points such as a dowel's ``lower`` end) and ``point`` an attachment id on it."""
-
-    part: str
-    point: str
-
-    def __str__(self) -> str:
-        return f"{self.part}/{self.point}"
-
-
-@dataclass(frozen=True)
-class ConnectionInstance:
-    """One physical connection: a pair of attachment points joined by a connector (none for
-    mortise-tenon). ``id`` is unique in the graph and names the connector body in the simulator."""
-
-    id: str
-    type: ConnectionType
-    connector: str | None
-    attachment_1: AttachmentRef
-    attachment_2: AttachmentRef
-
-
-@dataclass(frozen=True)
-class ConnectionEdge:
-    """A connection edge between two sibling nodes, holding >= 1 connection instances."""
-
-    nodes: tuple[str, str]
-    instances: tuple[ConnectionInstance, ...]
-
-
-@dataclass(frozen=True)
-class Operation:
-    """One connection operation (a benchmark *step*), in execution order.
-
-    Attributes:
-        index: Position in :meth:`AssemblyGraph.operations`.
-        type: Connection type the operation realises.
-        stage: ``connector_insertion`` (a dowel into the fixed component), ``insertion`` (the held
-            component onto tenons / dowels of the fixed one) or ``fastening`` (driving one screw).
-        node: The sub-assembly whose children this operation joins.
-        held: Bodies that move: part ids and connector-instance ids.
-        fixed: Bodies resting on the table (everything already joined to the fixed side).
-        connector: Catalogue id of the connector involved, ``None`` for a mortise-tenon insertion.
-        instances: Ids of the connection instances this operation completes or advances.
-        pairs: Attachment pairs ``(fixed side, held side)`` brought together by this operation.
-        depends_on: Indices of the earlier operations it directly builds on.
-    """
-
-    index: int
-    type: ConnectionType
-    stage: Stage
-    node: str
-    held: tuple[str, ...]
-    fixed: tuple[str, ...]
-    connector: str | None
-    instances: tuple[str, ...]
-    pairs: tuple[tuple[AttachmentRef, AttachmentRef], ...]
-    depends_on: tuple[int, ...]
-
-
-#: Short names of the connection types and verbs of the stages, for one-line descriptions.
-TYPE_ABBREV = {"mortise_tenon": "MT", "dowel": "dowel", "screw": "screw"}
-STAGE_VERB = {"connector_insertion": "insert", "insertion": "insert", "fastening": "drive"}
-
-
-def describe_operation(op: Operation) -> str:
-    """A one-line human description of an operation, numbered from 0 as ``operation=k`` and every table
-    count, e.g. ``op 3: insert leg_b onto rail (dowel)``."""
-    held = ", ".join(op.held) if len(op.held) <= 2 else f"{op.held[0]} +{len(op.held) - 1}"
-    onto = {"connector_insertion": "into", "insertion": "onto", "fastening": "into"}[op.stage]
-    target = ", ".join(sorted({a.part for a, _ in op.pairs}))
-    return f"op {op.index}: {STAGE_VERB[op.stage]} {held} {onto} {target} ({TYPE_ABBREV[op.type]})"
-
-
-@dataclass(frozen=True)
-class Join:
-    """Two components of a sub-assembly becoming one, through every connection edge between them (an
-    assembly *step* of the extraction benchmark); it yields one or more operations.
-
-    Attributes:
-        index: Position in :meth:`AssemblyGraph.joins`.
-        node: The sub-assembly whose children it joins.
-        fixed: Bodies of the fixed component when the join starts (parts and connector instances).
-        held: Bodies of the held component.
-        instances: Ids of the connection instances it makes, in file order.
-        operations: Indices of its operations in :meth:`AssemblyGraph.operations`.
-    """
-
-    index: int
-    node: str
-    fixed: tuple[str, ...]
-    held: tuple[str, ...]
-    instances: tuple[str, ...]
-    operations: tuple[int, ...]
+__all__ = [
+    "ATTACHMENT_KINDS",
+    "CONNECTION_TYPES",
+    "CONNECTOR_TYPES",
+    "KIND_PAIRS",
+    "LAYOUT_TOLERANCE",
+    "SCHEMA_VERSION",
+    "STAGE_VERB",
+    "TYPE_ABBREV",
+    "UNIT_TOLERANCE",
+    "Assembly",
+    "AssemblyGraph",
+    "Attachment",
+    "AttachmentKind",
+    "AttachmentRef",
+    "ConnectionEdge",
+    "ConnectionInstance",
+    "ConnectionType",
+    "ConnectorSpec",
+    "ConnectorType",
+    "GraphError",
+    "Join",
+    "Operation",
+    "Part",
+    "Stage",
+    "Vec3",
+    "describe_operation",
+    "load_graph",
+]
 
 
 @dataclass(frozen=True)
@@ -222,16 +96,23 @@ class AssemblyGraph:
         return {p.id: p for p in self.parts}
 
     @cached_property
-    def assembly_by_id(self) -> dict[str, Assembly]:
-        return {a.id: a for a in self.assemblies}
-
-    @cached_property
     def connector_by_id(self) -> dict[str, ConnectorSpec]:
         return {c.id: c for c in self.connectors}
 
     @cached_property
     def instance_by_id(self) -> dict[str, ConnectionInstance]:
         return {i.id: i for e in self.connections for i in e.instances}
+
+    def connector_of(self, instance: str) -> ConnectorSpec:
+        """The connector (dowel, screw) a connection instance or connector body ``instance`` uses.
+
+        Raises:
+            GraphError: the instance uses none (a mortise-tenon joint), naming it.
+        """
+        connector = self.instance_by_id[instance].connector
+        if connector is None:
+            raise GraphError(f"$.connections[{instance}]", "is a joint without a connector")
+        return self.connector_by_id[connector]
 
     @cached_property
     def children(self) -> dict[str, tuple[str, ...]]:
@@ -298,8 +179,6 @@ class AssemblyGraph:
     # ---- validation --------------------------------------------------------------------------------
     def validate(self) -> AssemblyGraph:
         """Check every rule of the representation; returns ``self`` or raises :class:`GraphError`."""
-        from .validate import validate_graph
-
         validate_graph(self)
         return self
 
@@ -328,15 +207,11 @@ class AssemblyGraph:
 
     @cached_property
     def _plan(self) -> tuple[tuple[Operation, ...], tuple[Join, ...]]:
-        from .plan import plan_operations
-
         return plan_operations(self)
 
     # ---- JSON --------------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """The graph as JSON-compatible data; :func:`load_graph` of it gives back an equal graph."""
-        from .parse import graph_to_dict
-
         return graph_to_dict(self)
 
     def to_json(self, indent: int | None = 2) -> str:
@@ -346,8 +221,6 @@ class AssemblyGraph:
     @classmethod
     def from_json(cls, text: str) -> AssemblyGraph:
         """Parse and validate JSON text (the text itself, never a file path: see :func:`load_graph`)."""
-        from .parse import load_graph, parse_json
-
         data = parse_json(text)
         if not isinstance(data, dict):
             raise GraphError("$", f"a graph is a JSON object, got {type(data).__name__}")
@@ -355,3 +228,13 @@ class AssemblyGraph:
 
     def save(self, path: str | os.PathLike[str]) -> None:
         Path(path).write_text(self.to_json() + "\n")
+
+
+def load_graph(source: str | os.PathLike[str] | Mapping[str, Any]) -> AssemblyGraph:
+    """Load and validate an assembly graph from a JSON file path or already-parsed JSON data.
+
+    Raises:
+        GraphError: on any malformed or inconsistent content (never a partially loaded graph).
+        FileNotFoundError: if a path does not exist.
+    """
+    return AssemblyGraph(**graph_fields(read_graph_data(source))).validate()

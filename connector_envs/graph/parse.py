@@ -8,15 +8,14 @@ import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .model import (
+from .schema import (
     ATTACHMENT_KINDS,
     CONNECTION_TYPES,
     CONNECTOR_TYPES,
     SCHEMA_VERSION,
     Assembly,
-    AssemblyGraph,
     Attachment,
     AttachmentRef,
     ConnectionEdge,
@@ -27,40 +26,36 @@ from .model import (
     Vec3,
 )
 
+if TYPE_CHECKING:
+    from .model import AssemblyGraph
 
-def load_graph(source: str | os.PathLike[str] | Mapping[str, Any]) -> AssemblyGraph:
-    """Load and validate an assembly graph from a JSON file path or already-parsed JSON data.
+
+def read_graph_data(source: str | os.PathLike[str] | Mapping[str, Any]) -> Any:
+    """The JSON data of a graph: read (within :data:`MAX_GRAPH_BYTES`) and parsed from a file path, or
+    ``source`` itself when it is already parsed data.
 
     Raises:
-        GraphError: on any malformed or inconsistent content (never a partially loaded graph).
+        GraphError: the file is too large, not UTF-8 or not JSON.
         FileNotFoundError: if a path does not exist.
     """
     if isinstance(source, Mapping):
-        data: Any = source
-    elif isinstance(source, str | os.PathLike):
-        path = Path(source)
-        if path.is_file() and path.stat().st_size > MAX_GRAPH_BYTES:
-            raise GraphError(
-                "$", f"{source} is {path.stat().st_size} bytes: at most {MAX_GRAPH_BYTES} are read"
-            )
-        with path.open("rb") as f:  # at most the limit, whatever the file (a device such as /dev/zero too)
-            raw = f.read(MAX_GRAPH_BYTES + 1)
-        if len(raw) > MAX_GRAPH_BYTES:
-            raise GraphError(
-                "$", f"{source} is larger than {MAX_GRAPH_BYTES} bytes: at most that many are read"
-            )
-        try:
-            text = raw.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise GraphError("$", f"{source} is not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
-        data = parse_json(text, str(source))
-    else:
+        return source
+    if not isinstance(source, str | os.PathLike):
         raise TypeError(f"load_graph takes a path or parsed JSON data, got {type(source).__name__}")
-    graph = _parse_graph(data)
-    return graph.validate()
+    path = Path(source)
+    if path.is_file() and path.stat().st_size > MAX_GRAPH_BYTES:
+        raise GraphError("$", f"{source} is {path.stat().st_size} bytes: at most {MAX_GRAPH_BYTES} are read")
+    with path.open("rb") as f:  # at most the limit, whatever the file (a device such as /dev/zero too)
+        raw = f.read(MAX_GRAPH_BYTES + 1)
+    if len(raw) > MAX_GRAPH_BYTES:
+        raise GraphError("$", f"{source} is larger than {MAX_GRAPH_BYTES} bytes: at most that many are read")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise GraphError("$", f"{source} is not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
+    return parse_json(text, str(source))
 
 
-#: The largest graph file read (bytes).
 MAX_GRAPH_BYTES = 64 * 2**20
 
 
@@ -153,7 +148,13 @@ def _optional_float(obj: Mapping[str, Any], key: str, path: str) -> float | None
     return None if obj.get(key) is None else _float(obj[key], f"{path}.{key}", positive=True)
 
 
-def _parse_graph(data: Any) -> AssemblyGraph:
+def graph_fields(data: Any) -> dict[str, Any]:
+    """The fields of an :class:`~.model.AssemblyGraph` (its constructor's arguments) from a graph's JSON
+    data, every value checked for its type and range (the graph's rules are :mod:`.validate`'s).
+
+    Raises:
+        GraphError: the data is not a graph of this schema (the path of the first bad value).
+    """
     top = _keys(data, "$", required=_TOP_KEYS[:4], optional=_TOP_KEYS[4:])
     version = top["schema_version"]
     if version != SCHEMA_VERSION or isinstance(version, bool):
@@ -244,7 +245,7 @@ def _parse_graph(data: Any) -> AssemblyGraph:
             )
         connections.append(ConnectionEdge(nodes=_pair(e["nodes"], f"{p}.nodes"), instances=tuple(instances)))
 
-    return AssemblyGraph(
+    return dict(
         name=_str(top["name"], "name"),
         parts=tuple(parts),
         assemblies=tuple(assemblies),

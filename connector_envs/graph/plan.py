@@ -4,9 +4,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .model import AssemblyGraph, AttachmentRef, ConnectionEdge, ConnectionInstance, Join, Operation
+from .schema import AttachmentRef, ConnectionEdge, ConnectionInstance, Join, Operation
+
+if TYPE_CHECKING:
+    from .model import AssemblyGraph
 
 
 @dataclass

@@ -5,20 +5,22 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Iterable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .model import (
+from .schema import (
     ATTACHMENT_KINDS,
     CONNECTION_TYPES,
     CONNECTOR_TYPES,
     KIND_PAIRS,
     LAYOUT_TOLERANCE,
     UNIT_TOLERANCE,
-    AssemblyGraph,
     ConnectionInstance,
     GraphError,
     Part,
 )
+
+if TYPE_CHECKING:
+    from .model import AssemblyGraph
 
 #: Size limits (:class:`GraphError` beyond them): nodes (parts and sub-assemblies), children of one
 #: sub-assembly, depth of the composition tree, connection instances, attachments of one part. Every check

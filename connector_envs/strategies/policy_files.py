@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ConnectorEnvsError
 from ..protocol import PAPER, SETTINGS, Protocol, get_protocol
 
 #: What ``--trust-pickle`` means, said wherever it is used.
@@ -37,7 +38,7 @@ PICKLE_WARNING = (
 )
 
 
-class UnsafePolicyFile(RuntimeError):
+class UnsafePolicyFile(ConnectorEnvsError, RuntimeError):
     """A policy file can only be read by unpickling it (a legacy ``.pkl`` or serialized settings)."""
 
 
