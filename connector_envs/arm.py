@@ -26,16 +26,23 @@ are the rows of the Jacobian at the tool centre point, each driven by a force-li
 so ``tau = J^T f`` is evaluated at every substep; the Jacobian and the damping are refreshed once per
 control step (:meth:`command`), where a Python controller at every substep would cost 10-25x the step.
 
-**Mount.** The arm's base stands, for every operation, where the tool centre point is at the arm's
-nominal posture (hand pointing down, 0.5 m in front of and level with the shoulder): a cell that presents
-each operation to the robot, as the env already presents each one's fixed component on the table. So
-every operation is reachable inside the joint limits by construction (tested for all 53). The arm's own
-links collide with nothing (a first slice: the scene's parts may pass through a link).
+**Mount.** For every operation the arm's base stands 0.5 m behind the tool's start (in -x), on the table
+or on a pedestal: where the hand is higher than the shoulder's 0.333 m, the pedestal raises the base until
+the grasp point is level with the shoulder (the nominal posture: hand pointing down, 0.5 m in front of the
+shoulder); lower, the base stands on the table top and the arm bends down to the grasp point (a posture
+solved by damped least squares, :func:`mount_posture`), never below the table. A cell that presents each
+operation to the robot, as the env presents each one's fixed component on the table; every operation is
+reachable inside the joint limits (tested for all 53). The hand keeps one orientation in every posture, so
+the spindle's frame is world-aligned at the start. The arm's links and hand collide with the fixed component
+and the table (the held component's contact class: not with the part they hold, not with each other); the
+base link, which never moves and stands on the table, and the fingers, between which the part hangs from
+the spindle (the finger joints are gone), with nothing.
 """
 
 from __future__ import annotations
 
 import importlib.util
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -47,12 +54,21 @@ from .contract import SERVO_LAG, SERVO_STIFFNESS
 from .errors import ConnectorEnvsError
 from .geometry import Pose, rotation_vector
 from .gripper import add_wrench_sensors
+from .model import HELD_BITS, TABLE_TOP
 
 #: The arm's seven joints, and their torque limits (N m, Franka's published constants).
 ARM_JOINTS = tuple(f"robot:panda0_joint{i}" for i in range(1, 8))
 TORQUE_LIMITS = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 #: Where the nominal posture puts the hand's grasp point, in the base frame (m): in front of the shoulder.
 NOMINAL_GRASP = np.array([0.5, 0.0, 0.333])
+#: Sides the arm may stand on (rad about the vertical: 0 stands in -x of the tool, looking along +x), and
+#: how much higher than its usual mount a pedestal may raise it (m: the arm then reaches down more steeply,
+#: its links further above the part), tried in this order for each clearance of :data:`CLEARANCES`.
+APPROACHES = tuple(np.pi / 4 * k for k in (0, 4, 2, -2, 1, -1, 3, -3))
+RAISES = (0.0, 0.1, 0.2, 0.3)
+#: How far the arm's links and hand should be from the fixed component and the table at the start (m):
+#: room for the operation's few centimetres of motion first, then less, then touching nothing.
+CLEARANCES = (0.02, 0.005, 0.0)
 
 
 class MissingArmModel(ConnectorEnvsError, ImportError):
@@ -106,19 +122,45 @@ def franka_spec() -> mujoco.MjSpec:
 def nominal_posture() -> tuple[np.ndarray, np.ndarray]:
     """Joint angles with the hand pointing straight down and its grasp point at :data:`NOMINAL_GRASP`
     (solved once by damped least squares from a mid-range seed), and link 7's rotation there (base frame)."""
+    down = np.array([0.0, 0.0, -1.0])
+    return _solve_posture(
+        NOMINAL_GRASP,
+        np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.0]),
+        lambda R: np.cross(R[:, 2], down),  # hand down, its spin about the vertical free
+    )
+
+
+@cache
+def mount_posture(height: float) -> np.ndarray:
+    """Joint angles with the grasp point 0.5 m in front of the base at ``height`` (m, base frame; at most the
+    shoulder's, where it is the nominal posture) and the hand exactly as in the nominal posture."""
+    q0, R0 = nominal_posture()
+    if height >= NOMINAL_GRASP[2]:
+        return q0
+    point = np.array([NOMINAL_GRASP[0], NOMINAL_GRASP[1], height])
+    return _solve_posture(point, q0, lambda R: rotation_vector(R0 @ R.T))[0]
+
+
+def _solve_posture(
+    point: np.ndarray, seed: np.ndarray, turn: Callable[[np.ndarray], np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Damped least squares from ``seed`` to the grasp point at ``point`` (base frame) with ``turn(R)`` (the
+    rotation error of link 7's ``R``) zero; the joint angles and link 7's rotation.
+
+    Raises:
+        RuntimeError: no convergence in 500 steps (the point is out of reach).
+    """
     model = franka_spec().compile()
     data = mujoco.MjData(model)
     lo, hi = model.jnt_range[:7, 0], model.jnt_range[:7, 1]
-    q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.0])
     link7, grasp = model.body("panda0_link7").id, model.site("end_effector").id
-    down = np.array([0.0, 0.0, -1.0])
     jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    q = np.array(seed, dtype=float)
     for _ in range(500):
         data.qpos[:7] = q
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
-        z = data.xmat[link7].reshape(3, 3)[:, 2]
-        err = np.concatenate([NOMINAL_GRASP - data.site_xpos[grasp], np.cross(z, down)])
+        err = np.concatenate([point - data.site_xpos[grasp], turn(data.xmat[link7].reshape(3, 3))])
         if np.linalg.norm(err) < 1e-9:
             break
         mujoco.mj_jacSite(model, data, jacp, jacr, grasp)
@@ -126,7 +168,8 @@ def nominal_posture() -> tuple[np.ndarray, np.ndarray]:
         q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err), lo, hi)
     else:
         raise RuntimeError(
-            f"the Panda's nominal posture did not converge (residual {np.linalg.norm(err):.2e})"
+            f"the Panda's posture for a grasp point at {point} did not converge "
+            f"(residual {np.linalg.norm(err):.2e})"
         )
     return q, data.xmat[link7].reshape(3, 3).copy()
 
@@ -212,6 +255,11 @@ class PandaArm:
             group=2,
             mass=0,
         )
+        # the links' and the hand's collision meshes touch the scene; the base link's (it never moves) and the
+        # fingers' (the part hangs from the spindle between them, not from their pads) nothing
+        for geom in arm.geoms:
+            if geom.classname.name == "panda_col" and geom.parent.name != "panda0_link0":
+                geom.contype, geom.conaffinity = HELD_BITS
         frame = spec.worldbody.add_frame()
         frame.attach_body(arm.body("panda0_link0"), f"{p}/", "")
         joints = [f"{p}/{j}" for j in ARM_JOINTS]
@@ -254,12 +302,19 @@ class PandaArm:
         tendons = [model.tendon(f"{p}/task{k}").id for k in range(6)]
         self._wraps = np.array([model.tendon_adr[t] + np.arange(7) for t in tendons])
         self._base = model.body(f"{p}/panda0_link0").id
+        arm_bodies = {b for b in range(model.nbody) if model.body(b).name.startswith(f"{p}/")}
+        self._colliding = np.array(
+            [g for g in range(model.ngeom) if model.geom_bodyid[g] in arm_bodies and model.geom_contype[g]]
+        )
+        self.mount = (
+            float(NOMINAL_GRASP[2]),
+            APPROACHES[0],
+        )  # grasp height above the base, side (set by place)
         self._hand = model.body(f"{p}/panda0_link7").id
         self._spindle = model.body(self.flange_name).id
         self._site = model.site(f"{p}/ft").id
         self._force = model.sensor(f"{p}/force").adr[0]
         self._torque = model.sensor(f"{p}/torque").adr[0]
-        self._q0, _ = nominal_posture()
         c = self.config
         self._kp = np.array([c.kp_translation] * 3 + [c.kp_rotation] * 3)
         self._lag = np.array([c.lag_translation] * 3 + [c.lag_tilt] * 3)
@@ -276,17 +331,71 @@ class PandaArm:
         self.tip = np.array([0.0, 0.0, -standoff])
         model.site_pos[self._site] = self.tip
         spindle_at = np.asarray(position, float) + np.array([0.0, 0.0, standoff])
-        # the spindle sits 0.21 m along link 7's z from its origin; the nominal grasp point is that point
-        model.body_pos[self._base] = spindle_at - NOMINAL_GRASP
-        data.qpos[self._qadr] = self._q0
-        data.qvel[self._dadr] = 0.0
-        data.qpos[self._spindle_q], data.qvel[self._spindle_d] = yaw, 0.0
-        data.ctrl[self._spin_act] = yaw
-        data.ctrl[self._posture] = self._q0
+        # the spindle sits 0.21 m along link 7's z from its origin: the grasp point. The base stands on the
+        # table, or on a pedestal that brings the grasp point level with the shoulder (the Mount).
+        # (postures are cached by 0.1 mm of height)
+        usual = round(float(min(NOMINAL_GRASP[2], spindle_at[2] - TABLE_TOP)), 4)
+        mounts = [(round(usual - raised, 4), side) for raised in RAISES for side in APPROACHES]
+        # the first mount that clears the scene; none: the usual one (a contact fault at the start says so)
+        fits = (
+            m for clearance in CLEARANCES for m in mounts if self._clears(data, spindle_at, m, yaw, clearance)
+        )
+        height, side = self.mount = next(fits, (usual, APPROACHES[0]))
+        self._stand(data, spindle_at, height, mount_posture(height), side, yaw)
         mujoco.mj_kinematics(model, data)
         self._target = np.array(position, dtype=float)
         self._hand_target = data.xmat[self._hand].reshape(3, 3).copy()
         self._linearise(data)
+
+    def _stand(
+        self,
+        data: mujoco.MjData,
+        spindle_at: np.ndarray,
+        height: float,
+        q: np.ndarray,
+        side: float,
+        yaw: float,
+    ) -> None:
+        """The base on ``side`` of the spindle (rotated by it about the vertical), the arm in posture ``q``,
+        the spindle turned back by ``side`` so that its frame stays world-aligned (then by ``yaw``)."""
+        model = self._model
+        c, s = np.cos(side), np.sin(side)
+        turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        model.body_pos[self._base] = spindle_at - turn @ np.array(
+            [NOMINAL_GRASP[0], NOMINAL_GRASP[1], height]
+        )
+        model.body_quat[self._base] = [np.cos(side / 2), 0.0, 0.0, np.sin(side / 2)]
+        data.qpos[self._qadr] = q
+        data.qvel[self._dadr] = 0.0
+        data.qpos[self._spindle_q], data.qvel[self._spindle_d] = yaw - side, 0.0
+        data.ctrl[self._spin_act] = yaw - side
+        data.ctrl[self._posture] = q
+
+    def _clears(
+        self,
+        data: mujoco.MjData,
+        spindle_at: np.ndarray,
+        mount: tuple[float, float],
+        yaw: float,
+        clearance: float,
+    ) -> bool:
+        """Whether the arm standing at ``mount`` (grasp height above the base, side) keeps ``clearance`` from
+        all it may touch (the fixed component, the table): MuJoCo's collision with the arm's margins widened.
+        False where no posture reaches that height."""
+        height, side = mount
+        try:
+            q = mount_posture(height)
+        except RuntimeError:
+            return False
+        self._stand(data, spindle_at, height, q, side, yaw)
+        model = self._model
+        mujoco.mj_kinematics(model, data)
+        model.geom_margin[self._colliding] = clearance
+        try:
+            mujoco.mj_collision(model, data)
+            return not bool(np.isin(data.contact.geom[: data.ncon], self._colliding).any())
+        finally:
+            model.geom_margin[self._colliding] = 0.0
 
     def shift(self, data: mujoco.MjData, delta: np.ndarray, axes: tuple[int, ...] = (0, 1, 2)) -> None:
         """Move the tool centre point (joints and target) by ``delta`` along the given world axes, at once

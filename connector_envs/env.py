@@ -38,17 +38,22 @@ from .geometry import Pose, quat, rotation_vector, yaw
 from .graph import Operation
 from .gripper import FloatingGripper, GripperConfig
 from .mechanics import ConnectionMechanics, State
-from .model import LIP_BIT, PARKING, build_model, set_multiple_contact_points
+from .model import (
+    FIXED_BITS,
+    HELD_BITS,
+    LIP_BIT,
+    PARKED_BITS,
+    PARKING,
+    TABLE_BITS,
+    build_model,
+    set_multiple_contact_points,
+)
 from .planning import OperationPlan, bounding_points, design_poses, plan_operation
 from .protocol import Protocol, get_protocol
 from .registry import task_name
 from .rewards import reward_terms, zero_terms
 from .task import Task, load_task
 from .welds import body_pose, pose_error, release, set_weld, welded_groups
-
-#: Contact classes while an operation runs: fixed bodies collide only with held ones, held ones with
-#: fixed ones and the table; parked bodies with nothing.
-FIXED_BITS, HELD_BITS, PARKED_BITS, TABLE_BITS = (1, 2), (2, 1), (0, 0), (0, 2)
 
 
 class Outcome(NamedTuple):
@@ -426,19 +431,21 @@ class AssemblyEnv(gym.Env):
         self.data.qvel[d : d + 6] = 0.0
 
     def _begin(self, k: int, fresh: bool) -> None:
-        """Set up operation ``k``, in the lifecycle's named steps: let go, place the fixed component, perturb
-        it, grasp the held one, park the rest, place the gripper, hold (fixture and grasp welds), set the
-        contacts. ``fresh``: every body from its design pose (an episode's first operation); otherwise from
-        the poses the earlier operations really left (errors carry on)."""
+        """Set up operation ``k``, in the lifecycle's named steps: let go, place the fixed component, grasp
+        the held one, park the rest, set the contacts, place the gripper (an arm picks where it stands in this
+        scene), all at the believed poses; then perturb the fixed component (the hidden error) and hold
+        (fixture and grasp welds). ``fresh``: every body from its design pose (an episode's first operation);
+        otherwise from the poses the earlier operations really left (errors carry on)."""
         plan = self._plan(k)
         actual = self._let_go()
         self._place_fixed(plan, actual, fresh)
-        self._offset = self._perturb(plan)
         flange_at = self._grasp_held(plan, actual, fresh)
         others = self._park_others(plan, actual, fresh)
-        self._place_gripper(plan, flange_at)
-        self._hold(plan, others)
         self._set_contacts(plan, others)
+        self._place_gripper(plan, flange_at)
+        self._offset = self._perturb(plan)
+        mujoco.mj_kinematics(self.model, self.data)
+        self._hold(plan, others)
         mujoco.mj_forward(self.model, self.data)
         self._flange_start = self.gripper.flange_pose(self.data).R.copy()
         self._mechanics.begin(plan)

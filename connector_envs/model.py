@@ -32,6 +32,11 @@ SLOT_ARMATURE = 1e-4
 #: Thread friction (N m) on the slot hinge: pushing alone cannot back-drive the thread.
 THREAD_FRICTION = 0.02
 TABLE_HALF = (0.6, 0.6, 0.02)
+#: The table's top (world z, m): the parts stand on it, the arm's base never stands below it.
+TABLE_TOP = 0.0
+#: Contact classes (contype, conaffinity) while an operation runs: fixed bodies collide only with held ones,
+#: held ones (and the arm's links) with fixed ones and the table; parked bodies with nothing.
+FIXED_BITS, HELD_BITS, PARKED_BITS, TABLE_BITS = (1, 2), (2, 1), (0, 0), (0, 2)
 #: A wood screw's root (core) diameter as a fraction of its nominal (thread) diameter: US wood-screw tables
 #: give 0.77-0.83 (#6 0.106/0.138 in, #8 0.131/0.164, #10 0.158/0.190); a pilot hole in hardwood is drilled
 #: to the root diameter, so that the thread, not the core, cuts the wood.
@@ -202,7 +207,7 @@ def build_spec(
         default=collision,
         name="table",
         type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=[0, 0, -TABLE_HALF[2]],
+        pos=[0, 0, TABLE_TOP - TABLE_HALF[2]],
         size=list(TABLE_HALF),
         rgba=(0.55, 0.45, 0.35, 1.0),
         group=1,

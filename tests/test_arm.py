@@ -5,12 +5,22 @@ before contact, and the observation contract is the floating gripper's."""
 from __future__ import annotations
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 
 import connector_envs
-from connector_envs.arm import ARM_JOINTS, TORQUE_LIMITS, MissingArmModel, franka_folder
+from connector_envs.arm import (
+    APPROACHES,
+    ARM_JOINTS,
+    NOMINAL_GRASP,
+    TORQUE_LIMITS,
+    MissingArmModel,
+    franka_folder,
+    nominal_posture,
+)
 from connector_envs.env import AssemblyEnv
+from connector_envs.model import TABLE_TOP
 from connector_envs.registry import TASKS, operation_count
 from connector_envs.strategies.reference import BelievedTarget, Oracle
 
@@ -48,8 +58,37 @@ def test_every_operation_starts_where_the_floating_gripper_does_inside_the_joint
         lo, hi = _joint_ranges(arm)
         q = arm.data.qpos[arm.gripper._qadr]
         assert np.all(q > lo + 0.1) and np.all(q < hi - 0.1), (task, op)
+        # the base stands on the table or a pedestal, never below the table top, and the arm touches nothing
+        assert arm.data.xpos[arm.gripper._base][2] >= TABLE_TOP - 1e-4, (task, op)
+        assert _arm_contacts(arm) == [], (task, op, arm.gripper.mount)
         floating.close()
         arm.close()
+
+
+def _arm_contacts(env) -> list[tuple[str, str]]:
+    m, d = env.model, env.data
+    mujoco.mj_forward(m, d)
+    arm = set(env.gripper._colliding.tolist())
+    return [
+        (m.body(m.geom_bodyid[a]).name, m.body(m.geom_bodyid[b]).name)
+        for a, b in d.contact.geom[: d.ncon]
+        if a in arm or b in arm
+    ]
+
+
+def test_the_arms_links_collide_with_the_fixed_component_so_the_mount_has_to_clear_it():
+    # chair op 17 (a screw into the side frame): from the usual side and height the forearm stands in the
+    # frame; the mount chosen is another, and the arm there touches nothing
+    env = AssemblyEnv("chair", operation=17, robot="panda")
+    env.reset(seed=0)
+    assert env.gripper.mount != (NOMINAL_GRASP[2], APPROACHES[0]) and _arm_contacts(env) == []
+    spindle_at = env.data.xpos[env.gripper._spindle].copy()
+    env.gripper._stand(env.data, spindle_at, NOMINAL_GRASP[2], nominal_posture()[0], APPROACHES[0], 0.0)
+    hits = _arm_contacts(env)  # positive control: the links' collisions are live
+    assert any(b == "side_frame_right" or a == "side_frame_right" for a, b in hits), hits
+    assert env.gripper.flange_pose(env.data).R == pytest.approx(
+        np.eye(3), abs=1e-6
+    )  # any side: world-aligned
 
 
 @pytest.mark.parametrize(
