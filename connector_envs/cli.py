@@ -357,8 +357,12 @@ def _render_manual_cmd(args: argparse.Namespace) -> int:
 
 def _scene_env(args: argparse.Namespace):
     from .env import AssemblyEnv
+    from .registry import PANDA_ENV_IDS, task_name
 
-    env = AssemblyEnv(_task_name(args.task), operation=args.operation, protocol=_asked_protocol(args))
+    protocol = _asked_protocol(args)
+    if args.task in PANDA_ENV_IDS:  # Connector/<Task>-Panda-v0: the arm's scene
+        protocol = protocol.with_settings(robot="panda")
+    env = AssemblyEnv(task_name(args.task, arm_ids=True), operation=args.operation, protocol=protocol)
     env.reset(seed=args.seed)
     return env
 
@@ -730,7 +734,10 @@ def build_parser() -> argparse.ArgumentParser:
         ("export", "a task's scene as a self-contained MJCF folder (scene.xml + meshes) for MuJoCo's tools"),
     ):
         sc = sub.add_parser(name, help=text)
-        sc.add_argument("task", help=f"{', '.join(TASKS)}, a Gymnasium id or a task folder")
+        sc.add_argument(
+            "task",
+            help=f"{', '.join(TASKS)}, a Gymnasium id (a -Panda-v0 one: the arm's scene) or a task folder",
+        )
         sc.add_argument("--operation", type=int, help="one operation (from 0); default: the full task")
         sc.add_argument("--seed", type=int, default=0, help="reset seed (the hidden offset)")
         _add_protocol_arguments(sc, "the protocol of the scene's episode (default: paper)")

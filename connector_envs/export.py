@@ -32,35 +32,36 @@ def export_scene(env: AssemblyEnv, out: Path) -> Path:
     into the scene, and the joint positions are folded into the bodies' poses so that the scene opens in
     the env's state; the keyframe :data:`KEYFRAME` holds that state with the gripper's servo targets.
 
+    An arm's scene (``robot="panda"``) comes with the arm's meshes, and its task-space controller as the
+    env left it at the last control step (the tendons' Jacobian rows, the damping, the setpoints): it holds
+    the arm where it stands; moving it needs the env, which refreshes them every control step.
+
     Raises:
-        ValueError: a joint that cannot be folded (not free, nor a slide or hinge at its body's origin), or
-            an arm's scene (``robot="panda"``: its attached model keeps the mesh folder of the package it
-            comes from, which the copied scene cannot follow yet).
+        ValueError: a joint that cannot be folded (not free, nor a slide or hinge at its body's origin).
     """
-    if env.robot != "floating":
-        raise ValueError(
-            f"export writes the floating gripper's scenes only (this env's robot is {env.robot!r}); "
-            "export the scene without robot=, or render the arm's with render_mode"
-        )
     model, data = env.model, env.data
     spec, _, _ = build_spec(env.task, env.gripper, env.config.timestep, *env._scene)
     out = Path(out)
     meshes = out / "meshes"
     meshes.mkdir(parents=True, exist_ok=True)
+    # each mesh copied into out/meshes and named by its absolute path there while the spec compiles (an
+    # attached arm's meshes resolve against their own spec's folder, not the scene's); the XML then names
+    # them relative to scene.xml
+    folder = str(out.resolve()) + "/"
     for mesh in spec.meshes:
         if mesh.file:
             source = Path(mesh.file)
             relative = f"meshes/{re.sub(r'[^A-Za-z0-9_.-]', '_', mesh.name)}{source.suffix}"
             shutil.copyfile(source, out / relative)
-            mesh.file = relative
+            mesh.file = folder + relative
     spec.meshdir = ""
-    spec.modelfiledir = str(out.resolve()) + "/"
     for body in spec.bodies:
         if body.explicitinertial and np.isnan(body.ipos[0]):
             body.ipos = np.zeros(3)  # undefined reads as the origin; the XML writer would drop the inertial
     for i in range(1, model.nbody):
         body = spec.body(model.body(i).name)
         body.pos, body.quat, body.gravcomp = model.body_pos[i], model.body_quat[i], model.body_gravcomp[i]
+        body.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT  # the quat, not a source's euler (the arm's)
     for i in range(model.ngeom):
         name = model.geom(i).name
         if name:
@@ -69,11 +70,16 @@ def export_scene(env: AssemblyEnv, out: Path) -> Path:
     for i in range(model.neq):
         eq = spec.equality(model.equality(i).name)
         eq.data, eq.active = model.eq_data[i], bool(data.eq_active[i])
+    for t in range(model.ntendon):  # an arm's task-space rows, as the last control step set them
+        _set_fixed_tendon(spec, model, t)
+    for u in range(model.nu):  # gains and damping as the env set them (the arm's change per control step)
+        act = spec.actuator(model.actuator(u).name)
+        act.gainprm, act.biasprm = model.actuator_gainprm[u], model.actuator_biasprm[u]
     spec.option.disableflags = model.opt.disableflags
     qpos, ctrl = _fold_joints_into_bodies(spec, model, data)
     spec.add_key(name=KEYFRAME, qpos=qpos, ctrl=ctrl)
     path = out / "scene.xml"
-    path.write_text(spec.to_xml())
+    path.write_text(spec.to_xml().replace(f'file="{folder}', 'file="'))
     return path
 
 
@@ -119,4 +125,21 @@ def _fold_joints_into_bodies(
     for u in range(model.nu):
         if model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_JOINT:
             ctrl[u] -= shift[model.actuator_trnid[u, 0]]
+        elif model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_TENDON:  # a fixed tendon: sum of coef * joint
+            t = model.actuator_trnid[u, 0]
+            wraps = range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t])
+            ctrl[u] -= sum(model.wrap_prm[w] * shift[model.wrap_objid[w]] for w in wraps)
     return qpos, ctrl
+
+
+def _set_fixed_tendon(spec: mujoco.MjSpec, model: mujoco.MjModel, t: int) -> None:
+    """Give the spec's fixed tendon ``t`` the joint coefficients the compiled model has now (a wrap's
+    coefficient cannot be changed in a spec: the tendon is made again under its name, which its actuator
+    names)."""
+    name = model.tendon(t).name
+    spec.delete(spec.tendon(name))
+    tendon = spec.add_tendon(name=name)
+    for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
+        if model.wrap_type[w] != mujoco.mjtWrap.mjWRAP_JOINT:
+            raise ValueError(f"tendon {name!r} is not a fixed tendon: it cannot be exported as it stands")
+        tendon.wrap_joint(model.joint(model.wrap_objid[w]).name, float(model.wrap_prm[w]))

@@ -56,17 +56,21 @@ class UnknownTaskError(ConnectorEnvsError, KeyError, ValueError):
         return str(self.args[0]) if self.args else ""
 
 
-def task_name(value: str | os.PathLike[str], env_ids: bool = True, folders: bool = True) -> str:
-    """The task ``value`` names: a shipped task by its name (or, with ``env_ids``, its Gymnasium id), or
-    (with ``folders``) a task folder, returned as it is.
+def task_name(
+    value: str | os.PathLike[str], env_ids: bool = True, folders: bool = True, arm_ids: bool = False
+) -> str:
+    """The task ``value`` names: a shipped task by its name (or, with ``env_ids``, its Gymnasium id; with
+    ``arm_ids`` too, for a caller that then builds the arm's scene, its ``-Panda-v0`` id), or (with
+    ``folders``) a task folder, returned as it is.
 
     Raises:
         UnknownTaskError: none of these (the message lists the valid names).
     """
-    name = ENV_IDS.get(str(value), str(value)) if env_ids else str(value)
+    ids = {**ENV_IDS, **(PANDA_ENV_IDS if arm_ids else {})}
+    name = ids.get(str(value), str(value)) if env_ids else str(value)
     if name in TASKS or (folders and Path(name).is_dir()):
         return name
-    valid = ", ".join(TASKS) + (f", their Gymnasium ids ({', '.join(ENV_IDS)})" if env_ids else "")
+    valid = ", ".join(TASKS) + (f", their Gymnasium ids ({', '.join(ids)})" if env_ids else "")
     raise UnknownTaskError(
         f"unknown task {str(value)!r}; valid tasks: {valid}" + (" or a task folder" if folders else "")
     )

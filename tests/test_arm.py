@@ -195,14 +195,36 @@ def test_the_oracle_solves_every_operation_with_the_arm(task, op):
     assert sum(o["is_success"] for o in outcomes) >= 5, [o["translation_error"] for o in outcomes]
 
 
-def test_export_refuses_the_arm_by_name(tmp_path):
-    from connector_envs.export import export_scene
+def test_the_arms_exported_scene_opens_in_the_envs_state_anywhere_and_holds_it(tmp_path):
+    import shutil
 
-    env = AssemblyEnv("plane", operation=1, robot="panda")
-    env.reset(seed=0)
-    with pytest.raises(ValueError, match="floating gripper's scenes only"):
-        export_scene(env, tmp_path / "scene")
-    assert not (tmp_path / "scene").exists()  # nothing half-written
+    from connector_envs.export import KEYFRAME, export_scene
+
+    env = AssemblyEnv("chair", operation=17, robot="panda")  # a mount on another side and a pedestal
+    env.reset(seed=3)
+    for _ in range(3):  # the controller as a few control steps leave it
+        env.step(np.zeros(6))
+    export_scene(env, tmp_path / "a")
+    shutil.move(tmp_path / "a", tmp_path / "elsewhere")  # self-contained: the arm's meshes came along
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "elsewhere" / "scene.xml"))
+    assert model.nmesh == env.model.nmesh and model.nbody == env.model.nbody
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(KEYFRAME).id)
+    mujoco.mj_forward(model, data)
+    np.testing.assert_allclose(data.xpos, env.data.xpos, atol=2e-6)  # (the XML's 6 digits)
+    np.testing.assert_array_equal(model.geom_contype, env.model.geom_contype)  # the links' contacts too
+    for _ in range(200):  # the task-space servos as the env left them hold the arm and the screw
+        mujoco.mj_step(model, data)
+    np.testing.assert_allclose(data.xpos, env.data.xpos, atol=2e-4)
+    # positive control: the exported task-space rows are live: a setpoint 3 mm further in x (within the
+    # servo's 4 mm lag) moves the tool by about that much, along x
+    mujoco.mj_resetDataKeyframe(model, data, model.key(KEYFRAME).id)
+    data.ctrl[model.actuator("panda/task0").id] += 0.003
+    spindle = model.body("panda/spindle").id
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+    moved = data.xpos[spindle] - env.data.xpos[spindle]
+    assert 0.002 < moved[0] < 0.004 and np.abs(moved[1:]).max() < 0.001, moved
 
 
 def test_the_leaderboard_runs_the_arm_as_a_protocol_of_its_own(tmp_path):
@@ -250,3 +272,50 @@ def test_every_connection_and_grasp_holds_with_the_arm_for_2_s_per_load(task, op
     assert fastened
     _held(drift)
     _held(grasp_drift(task, op, seed=0, seconds=2.0, robot="panda"))
+
+
+def test_a_policy_trained_on_the_contracts_fields_reads_the_arms_observation_through_the_contract_view():
+    pytest.importorskip("torch")
+    from connector_envs.contract import OBS_SIZE
+    from connector_envs.strategies.learned import TrainedPolicy
+
+    policy = TrainedPolicy("plane-op9", seed=0)
+    assert policy.env_inputs == OBS_SIZE  # trained on the floating gripper's 23 fields
+    arm, floating = AssemblyEnv("plane", operation=9, robot="panda"), AssemblyEnv("plane", operation=9)
+    obs, info = arm.reset(seed=0)
+    assert obs.shape[0] > OBS_SIZE
+    np.testing.assert_array_equal(policy.view(obs), obs[:OBS_SIZE])  # the contract's fields, first on both
+    assert list(arm.observation_structure)[: len(floating.observation_structure)] == list(
+        floating.observation_structure
+    )
+    policy.reset(obs, info)
+    for _ in range(5):
+        action = policy.act(obs, info)
+        assert action.shape == (6,) and np.all(np.isfinite(action))
+        obs, _, _, _, info = arm.step(action)
+    flat, _ = floating.reset(seed=0)
+    assert policy.view(flat) is flat  # the floating gripper's observation is the contract: unchanged
+
+
+def test_export_of_a_panda_id_from_the_command_line_writes_the_arms_scene(tmp_path, capsys):
+    from connector_envs.cli import main
+
+    assert main(["export", "Connector/Plane-Panda-v0", "--operation", "1", "--out", str(tmp_path)]) == 0
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "scene.xml"))
+    assert model.body("panda/panda0_link7").id > 0 and model.ntendon == 6
+    # the same id elsewhere is refused, not read as the floating gripper's task (the robot is the protocol's)
+    assert (
+        main(
+            [
+                "leaderboard",
+                "--tasks",
+                "Connector/Plane-Panda-v0",
+                "--trials",
+                "1",
+                "--out",
+                str(tmp_path / "lb"),
+            ]
+        )
+        == 2
+    )
+    assert "unknown task 'Connector/Plane-Panda-v0'" in capsys.readouterr().err

@@ -241,20 +241,35 @@ class TrainedPolicy:
             stats.stat().st_mtime_ns if stats is not None else 0,
         )
         self.adapter = InputAdapter(self.inputs, seed)
+        #: the env's values the network takes (its input less the adapter's): OBS_SIZE for a policy trained
+        #: on the contract's fields, which then reads an arm's longer observation through the contract view
+        self.env_inputs = _input_size(self.policy) - self.inputs.extra
         self._started = False
         self._first: np.ndarray | None = None
         self._memory: Any = None  # a recurrent policy's LSTM state (None for the others)
         self._episode_start = True
 
     def reset(self, obs: np.ndarray, info: Mapping[str, Any]) -> None:
-        self._first, self._started = self.adapter.reset(obs, info), True
+        self._first, self._started = self.adapter.reset(self.view(obs), info), True
         self._memory, self._episode_start = None, True
+
+    def view(self, obs: np.ndarray) -> np.ndarray:
+        """What the network sees of ``obs``: all of it, or for a policy trained on the contract's
+        :data:`~connector_envs.contract.OBS_SIZE` fields and an observation that goes on after them (the
+        arm's joint fields, ``env.observation_structure``), the contract's fields alone (the contract view:
+        they come first, in the same order, on every embodiment). Any other size is refused by the network."""
+        obs = np.asarray(obs)
+        if obs.ndim == 1 and obs.shape[0] > self.env_inputs == OBS_SIZE:
+            return obs[:OBS_SIZE]
+        return obs
 
     def act(self, obs: np.ndarray, info: Mapping[str, Any] | None = None) -> np.ndarray:
         if not self._started:
             raise RuntimeError("call reset(obs, info) before act(obs)")
         # reset() built the input for the first observation (the base strategy acts once per observation)
-        x, self._first = (self._first, None) if self._first is not None else (self.adapter.observe(obs), None)
+        x, self._first = (
+            (self._first, None) if self._first is not None else (self.adapter.observe(self.view(obs)), None)
+        )
         if self.stats is not None:
             x = self.stats.normalize(x)
         action, self._memory = self.policy.predict(
@@ -262,3 +277,9 @@ class TrainedPolicy:
         )
         self._episode_start = False
         return self.adapter.action(np.asarray(action, dtype=np.float64))
+
+
+def _input_size(policy: Any) -> int:
+    """How many values a loaded network takes (an SB3 policy's observation space, or the actor's input)."""
+    space = getattr(policy, "observation_space", None)
+    return int(np.prod(space.shape)) if space is not None else int(policy.inputs)
