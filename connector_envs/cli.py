@@ -13,7 +13,6 @@ from typing import Any
 from .errors import ConnectorEnvsError
 from .graph import load_graph
 from .protocol import PAPER, PROTOCOLS, SETTINGS, Protocol, get_protocol, parse_settings
-from .strategies.policy_files import UnsafePolicyFile  # not yet a ConnectorEnvsError
 from .strategies.search import STRATEGIES
 
 
@@ -831,7 +830,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # `connector-envs graph ops chair | head`: the reader left, nothing is wrong
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except (ConnectorEnvsError, UnsafePolicyFile, FileNotFoundError, KeyError, ValueError) as exc:
+    except (ConnectorEnvsError, FileNotFoundError, KeyError, ValueError) as exc:
         print(f"error: {exc.args[0] if isinstance(exc, KeyError) and exc.args else exc}", file=sys.stderr)
         return 2
 

@@ -111,8 +111,3 @@ def operation_descriptions(task: str) -> tuple[str, ...]:
     from .graph.model import describe_operation
 
     return tuple(describe_operation(op) for op in shipped_operations(task))
-
-
-def episode_steps(task: str) -> int:
-    """Steps of a full-task episode of a shipped task at the default budgets (its ``max_episode_steps``)."""
-    return sum(operation_budget(op) for op in shipped_operations(task))

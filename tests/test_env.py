@@ -40,7 +40,6 @@ def test_registered_step_limits_match_the_graphs():
         ops = load_task(task).graph.operations()
         steps = sum(600 if o.type == "screw" else 400 for o in ops)
         assert steps == expected.get(task, 8 * 400)  # Table 2's operation counts
-        assert connector_envs.registry.episode_steps(task) == steps
         env = gym.make(env_id)
         assert env.spec.max_episode_steps == steps == env.unwrapped.max_episode_steps
         env.close()
