@@ -209,7 +209,7 @@ def test_a_forged_line_in_the_run_folder_is_rejected_and_reported(tmp_path):
 
 def test_a_start_that_is_already_unphysical_is_a_simulator_fault_not_a_failure(monkeypatch):
     import connector_envs.env as env_module
-    from connector_envs.benchmark.runner import _ENVS
+    from connector_envs.benchmark.trial_env import _ENVS
 
     key = TrialKey("plane", 1, "grid", 10_000)
     assert run_trial(key).sim_fault == ""  # positive control: a shipped start is physical

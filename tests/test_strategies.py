@@ -252,7 +252,7 @@ def test_worker_processes_give_the_same_records_as_one_worker(tmp_path):
 
 
 def test_bad_leaderboard_arguments(tmp_path):
-    with pytest.raises(KeyError, match="valid: chair"):
+    with pytest.raises(KeyError, match="valid tasks: chair"):
         run_leaderboard(tmp_path, tasks=["table"])
     with pytest.raises(KeyError, match="valid: random, grid, hybrid, spiral, policy:PATH"):
         run_leaderboard(tmp_path, strategies=["magic"])
