@@ -200,7 +200,7 @@ def _leaderboard_cmd(args: argparse.Namespace) -> int:
     )
     print()
     if board["settings"]["missing"] and not args.report_only:
-        print(f"stopped at the time limit: {board['settings']['missing']} trials left for a later run")
+        print(f"stopped before the end: {board['settings']['missing']} trials left for a later run")
     if assembly:
         from .benchmark.assembly import assembly_markdown
 

@@ -5,6 +5,11 @@ never counts records whose secret nobody holds (they could not be reproduced).""
 from __future__ import annotations
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -154,3 +159,35 @@ def test_the_stop_comes_only_between_operations_and_each_batch_is_asked_once():
     assert [(r.steps, r.translation_error) for r in written] == [
         (r.steps, r.translation_error) for r in alone
     ]
+
+
+def _signalled_run(out: Path, state: Path, signum: int) -> tuple[int, list]:
+    """A run in a process of its own, sent ``signum`` once its first batch is written."""
+    code = (
+        "from pathlib import Path\nfrom connector_envs.benchmark import run_leaderboard\n"
+        f"run_leaderboard(Path({str(out)!r}), tasks=['plane'], strategies=['random'], trials=40, "
+        "operations=[1, 9], progress=False, isolate=False)\n"
+    )
+    env = {**os.environ, "XDG_STATE_HOME": str(state)}
+    proc = subprocess.Popen([sys.executable, "-c", code], env=env, stderr=subprocess.DEVNULL)
+    records = out / "trials.jsonl"
+    deadline = time.monotonic() + 120
+    while not (records.is_file() and records.read_text().count("\n") >= 8):
+        assert proc.poll() is None and time.monotonic() < deadline, "the run ended before its first batch"
+        time.sleep(0.2)
+    proc.send_signal(signum)
+    return proc.wait(timeout=120), load_records(records)
+
+
+def test_a_sigterm_stops_a_run_after_the_trials_in_flight_and_reveals_what_ran(tmp_path):
+    out, state = tmp_path / "run", tmp_path / "state"
+    rc, records = _signalled_run(out, state, signal.SIGTERM)
+    assert rc == 0 and 8 <= len(records) < 80  # stopped early, cleanly
+    (seal,) = {r.seal for r in records}
+    assert list(json.loads((out / "settings.json").read_text())["seals"]) == [seal]
+    assert not list(state.rglob("*.secret")) and _reproduces(out, seal)
+    # positive control: a run killed outright leaves its secret pending on this machine, unrevealed
+    rc, records = _signalled_run(tmp_path / "killed", state, signal.SIGKILL)
+    assert rc == -signal.SIGKILL and records
+    assert "seals" not in json.loads((tmp_path / "killed" / "settings.json").read_text())
+    assert len(list(state.rglob("*.secret"))) == 1

@@ -14,9 +14,13 @@ from __future__ import annotations
 
 import inspect
 import json
+import signal
+import sys
+import threading
 import time
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -94,7 +98,9 @@ def run_leaderboard(
             of an operation under one seal); then a sealed run reveals its secret as a complete one does, so
             the trials run so far can be reproduced anywhere, and a later run into ``out`` runs the rest
             under a new secret. For a run that has to continue on another machine (a pending secret lives
-            only on the machine that ran its trials). ``settings["missing"]`` counts what is left.
+            only on the machine that ran its trials). ``settings["missing"]`` counts what is left. SIGTERM
+            or a first Ctrl-C stops a run the same way, but at once (after the batches in flight): that
+            operation's strategies may then end up under two seals.
 
     Raises:
         FileNotFoundError: a ``reuse`` file does not exist (before anything is written), or
@@ -175,9 +181,12 @@ def run_leaderboard(
                 probe_strategy(name)  # a strategy that cannot even be constructed stops the run here
         bar = tqdm(total=len(todo), desc="trials", disable=not progress, smoothing=0.05)
         previous = protect_runner() if todo else None
-        stop_before = None if time_limit is None else _stop_at_an_operation(time.monotonic() + time_limit)
+        at_time = None if time_limit is None else _stop_at_an_operation(time.monotonic() + time_limit)
         try:
-            with path.open("a") as sink:
+            with _polite_signals() as asked, path.open("a") as sink:
+
+                def stop_before(batch: list[TrialKey]) -> bool:
+                    return asked.is_set() or (at_time is not None and at_time(batch))
 
                 def write(records: list[TrialRecord]) -> None:
                     for r in records:
@@ -263,6 +272,34 @@ def reveal_pending(out: Path) -> str:
             )
         _reveal(out, saved, secret)
     return seal_id(secret)
+
+
+@contextmanager
+def _polite_signals() -> Iterator[threading.Event]:
+    """While a run's trials run: SIGTERM, or a first SIGINT (Ctrl-C), asks it to stop (the event is set):
+    no new batch starts, those in flight finish and are written, and a sealed run reveals its secret as a
+    stopped one does (a killed run's pending secret would stay on this machine). A second SIGINT interrupts
+    at once. Outside the main thread (no signals there) the event is never set."""
+    asked = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield asked
+        return
+
+    def polite(signum: int, frame: Any) -> None:
+        if asked.is_set() and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        asked.set()
+        print(
+            f"\n{signal.Signals(signum).name}: stopping after the trials in flight (Ctrl-C again: at once)",
+            file=sys.stderr,
+        )
+
+    previous = {s: signal.signal(s, polite) for s in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield asked
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _stop_at_an_operation(deadline: float) -> Any:
