@@ -91,10 +91,18 @@ def test_the_decoder_finds_the_offset_when_it_is_observable():
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("robot", ["floating", "panda"])
 @pytest.mark.parametrize("level", list(PROTOCOLS))
 @pytest.mark.parametrize(("task", "operation"), ALL_TYPES)
-def test_the_offset_cannot_be_decoded_before_contact_on_any_task(task, operation, level):
-    assert np.all(_held_out_r2(task, operation, protocol=level) < 0.2)
+def test_the_offset_cannot_be_decoded_before_contact_on_any_task(task, operation, level, robot):
+    if robot == "panda":
+        from connector_envs.arm import MissingArmModel, franka_folder
+
+        try:
+            franka_folder()
+        except MissingArmModel:
+            pytest.skip("needs the arm extra")
+    assert np.all(_held_out_r2(task, operation, protocol=level, robot=robot) < 0.2)
 
 
 def test_screw_engagement_moves_the_gripper_at_most_the_chamfers_reach(monkeypatch):
