@@ -21,6 +21,7 @@ from connector_envs.arm import (
 )
 from connector_envs.env import AssemblyEnv
 from connector_envs.model import TABLE_TOP
+from connector_envs.protocol import PROTOCOLS
 from connector_envs.registry import TASKS, operation_count
 from connector_envs.strategies.reference import BelievedTarget, Oracle
 
@@ -185,11 +186,12 @@ def test_the_arm_keeps_the_observation_contract_adds_its_joints_and_its_ids_are_
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("level", list(PROTOCOLS))
 @pytest.mark.parametrize(("task", "op"), OPERATIONS)
-def test_the_oracle_solves_every_operation_with_the_arm(task, op):
+def test_the_oracle_solves_every_operation_with_the_arm(task, op, level):
     """Issue #30's validity bar: the oracle succeeds on >= 95 % of five seeds on every one of the 53
-    operations with the arm, with no simulator fault."""
-    env = AssemblyEnv(task, operation=op, robot="panda")
+    operations with the arm, at every level, with no simulator fault."""
+    env = AssemblyEnv(task, operation=op, protocol=level, robot="panda")
     outcomes = [_run(env, Oracle(), seed) for seed in range(5)]
     assert not any(o["sim_unstable"] for o in outcomes), [o["sim_fault"] for o in outcomes]
     assert sum(o["is_success"] for o in outcomes) >= 5, [o["translation_error"] for o in outcomes]
