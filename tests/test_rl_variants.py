@@ -226,7 +226,27 @@ def test_a_shipped_policy_runs_on_the_leaderboard_by_name(tmp_path):
         tmp_path, tasks=["plane"], strategies=["policy:plane-op9"], trials=1, operations=[9], progress=False
     )
     (record,) = load_records(tmp_path / "trials.jsonl")
-    assert record.strategy == "policy:plane-op9" and len(record.model_sha) == 16
+    # the model's sha and, the policy being a residual one over the Grid, the Grid's version
+    from connector_envs.strategies.search import STRATEGIES
+
+    grid = f"+grid-{STRATEGIES['grid'].version}"
+    assert record.strategy == "policy:plane-op9" and record.model_sha == record.model_sha[:16] + grid
+
+
+def test_a_residual_policys_records_go_stale_when_its_base_strategy_changes(tmp_path, monkeypatch):
+    from connector_envs.benchmark.records import is_current, model_fingerprint
+    from connector_envs.strategies.search import STRATEGIES
+
+    kw = {"tasks": ["plane"], "strategies": ["policy:plane-op9"], "trials": 1, "operations": [9]}
+    run_leaderboard(tmp_path, progress=False, **kw)
+    (record,) = load_records(tmp_path / "trials.jsonl")
+    assert is_current(record)
+    plain = model_fingerprint("policy:chair-op5-ppo")  # a policy of its own, no base strategy
+    monkeypatch.setattr(STRATEGIES["grid"], "version", STRATEGIES["grid"].version + 1)  # the Grid changed
+    assert not is_current(record)
+    assert model_fingerprint("policy:chair-op5-ppo") == plain  # positive control: only residual ones change
+    board = run_leaderboard(tmp_path, progress=False, **kw)
+    assert board["trials"] == 1 and len(load_records(tmp_path / "trials.jsonl")) == 2  # rerun, the old kept
 
 
 def test_a_policy_file_is_read_once_until_it_changes(tmp_path):

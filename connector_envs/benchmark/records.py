@@ -332,9 +332,11 @@ def model_fingerprint(strategy: str) -> str:
     """Which version of a strategy made a record: for ``policy:PATH`` (or a shipped policy's name) the first
     16 hex digits of the sha256 of its saved model (``""`` for a missing file), for a scripted strategy
     ``scripted-N`` with N its class's ``version`` (:mod:`~connector_envs.strategies.search`), for your own
-    ``py:module:Class`` ``py-`` and the hash of its source (:func:`source_fingerprint`). A retrained model at
-    the same path, a changed scripted strategy or changed code gets a new one, so the old records are not
-    taken for its own (they are rerun, and kept in the file)."""
+    ``py:module:Class`` ``py-`` and the hash of its source (:func:`source_fingerprint`). A residual policy's
+    also names its base strategy's version (``<sha>+grid-4``): its actions are the base's plus the network's,
+    so a changed base is a changed policy. A retrained model at the same path, a changed scripted strategy
+    (or residual base) or changed code gets a new one, so the old records are not taken for its own (they
+    are rerun, and kept in the file)."""
     from ..strategies.names import PY_PREFIX, UnknownStrategyError, parse_strategy_name
     from ..strategies.search import STRATEGIES
 
@@ -355,7 +357,29 @@ def model_fingerprint(strategy: str) -> str:
     except FileNotFoundError:
         return ""
     stat = path.stat()
-    return _file_sha(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    sha = _file_sha(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    base = _residual_base(path)
+    return f"{sha}+{base}-{STRATEGIES[base].version}" if base in STRATEGIES else sha
+
+
+def _residual_base(model: Path) -> str | None:
+    """The scripted strategy a saved policy corrects (its run's ``config.yml``: ``inputs.residual``), or None."""
+    from ..strategies.policy_files import run_config
+
+    folder, _ = run_config(model)
+    if folder is None:
+        return None
+    config = folder / "config.yml"
+    return _config_residual(str(config.resolve()), config.stat().st_mtime_ns)
+
+
+@cache
+def _config_residual(config: str, mtime_ns: int) -> str | None:
+    """Read once per config version (every trial of a policy asks)."""
+    import yaml
+
+    saved = yaml.safe_load(Path(config).read_text()) or {}
+    return (saved.get("inputs") or {}).get("residual")
 
 
 @cache
