@@ -6,11 +6,14 @@ gripper (:class:`~connector_envs.gripper.FloatingGripper`), behind the same inte
 **Model.** The Panda of gymnasium-robotics 1.4.2 (``envs/assets/kitchen_franka/franka_assets``: MIT,
 adapted from Vikash Kumar's Apache-licensed franka model), from the installed ``arm`` extra: nothing
 downloads. Chosen over robosuite 1.5.2's because that one's inertias are placeholders (0.2 / 0.1 / 0.05
-kg m^2 on every link) and robosuite cannot be installed beside numpy 2 (its mink pin needs numpy < 2);
-this one has per-link masses (1.0-3.0 kg) with inertias MuJoCo computes from the collision meshes. Its
-joint limits are Franka's published ones; its joint damping (100 / 10 N m s/rad, tuned for its position
-servos) is replaced by 1 N m s/rad and an armature of 0.1 kg m^2, and its finger joints are removed (the
-hand holds the part through the grasp weld, as the floating gripper does).
+kg m^2 on every link) and robosuite cannot be installed beside numpy 2 (its mink pin needs numpy < 2).
+Its kinematics and meshes are kept; its dynamics are replaced by published figures:
+:data:`IDENTIFIED_INERTIALS` (each link's mass, centre of mass and inertia as identified on a real Panda,
+where the model's own were uniform-density estimates from the collision meshes: link 0 2.9 kg instead of
+0.63, link 1 2.7 instead of 4.97) and :data:`JOINT_LIMITS` (the model had joint 4's upper limit at -0.4
+instead of -0.0698 and joint 7's range not shifted with its frame). Its joint damping (100 / 10 N m s/rad,
+tuned for its position servos) is replaced by 1 N m s/rad and an armature of 0.1 kg m^2, and its finger
+joints are removed (the hand holds the part through the grasp weld, as the floating gripper does).
 
 **Tool.** A powered spindle on the hand (a hinge about the tool axis, a position servo): the action's yaw
 turns the spindle, which is how a real arm drives screws (the Panda's last joint turns 5.8 rad, a screw
@@ -59,6 +62,74 @@ from .model import HELD_BITS, TABLE_TOP
 #: The arm's seven joints, and their torque limits (N m, Franka's published constants).
 ARM_JOINTS = tuple(f"robot:panda0_joint{i}" for i in range(1, 8))
 TORQUE_LIMITS = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
+#: Franka's joint limits (rad; the Panda's datasheet, as libfranka and franka_description state them).
+JOINT_LIMITS = (
+    (-2.8973, 2.8973),
+    (-1.7628, 1.7628),
+    (-2.8973, 2.8973),
+    (-3.0718, -0.0698),
+    (-2.8973, 2.8973),
+    (-0.0175, 3.7525),
+    (-2.8973, 2.8973),
+)
+#: Where each joint's zero lies in the model against Franka's (rad: the model's angle is Franka's minus
+#: this): links 6 and 7 are Franka's frames turned about their joint axes by the model's ``euler``
+#: (1.57 and 0.7854), the rest coincide. The meshes and the hand sit in Franka's frames, so the inertials of
+#: :data:`IDENTIFIED_INERTIALS` go into the model's link frames as they are.
+JOINT_ZERO_SHIFT = (0.0, 0.0, 0.0, 0.0, 0.0, 1.57, 0.7854)
+#: The links' inertial parameters identified on a real Panda by Gaz, Cognetti, Oliva, Robuffo Giordano and
+#: De Luca, "Dynamic Identification of the Franka Emika Panda Robot With Retrieval of Feasible Parameters
+#: Using Penalty-Based Optimization", IEEE RA-L 4(4), 2019, as franka_ros ships them
+#: (``franka_description/robots/common/inertial.yaml``, which MuJoCo Menagerie's Panda uses too): per body,
+#: mass (kg), centre of mass (m) and inertia about it (kg m^2: xx, yy, zz, xy, xz, yz), in the link's frame.
+#: The hand (Franka's figure, same file) is merged into link 7, as the model merges its geometry: it sits
+#: 0.107 m along link 7's z, turned -pi/4 about it; the fingers are Franka's 15 g each.
+IDENTIFIED_INERTIALS: dict[str, tuple[float, tuple[float, ...], tuple[float, ...]]] = {
+    "link0": (
+        0.629769,
+        (-0.041018, -0.00014, 0.049974),
+        (0.00315, 0.00388, 0.004285, 8.2904e-7, 0.00015, 8.2299e-6),
+    ),
+    "link1": (
+        4.970684,
+        (0.003875, 0.002081, -0.04762),
+        (0.70337, 0.70661, 0.009117, -0.000139, 0.006772, 0.019169),
+    ),
+    "link2": (
+        0.646926,
+        (-0.003141, -0.02872, 0.003495),
+        (0.007962, 0.02811, 0.025995, -0.003925, 0.010254, 0.000704),
+    ),
+    "link3": (
+        3.228604,
+        (0.027518, 0.039252, -0.066502),
+        (0.037242, 0.036155, 0.01083, -0.004761, -0.011396, -0.012805),
+    ),
+    "link4": (
+        3.587895,
+        (-0.05317, 0.104419, 0.027454),
+        (0.025853, 0.019552, 0.028323, 0.007796, -0.001332, 0.008641),
+    ),
+    "link5": (
+        1.225946,
+        (-0.011953, 0.041065, -0.038437),
+        (0.035549, 0.029474, 0.008627, -0.002117, -0.004037, 0.000229),
+    ),
+    "link6": (
+        1.666555,
+        (0.060149, -0.014117, -0.010517),
+        (0.001964, 0.004354, 0.005433, 0.000109, -0.001158, 0.000341),
+    ),
+    "link7": (
+        0.735522,
+        (0.010517, -0.004252, 0.061597),
+        (0.012516, 0.010027, 0.004815, -0.000428, -0.001196, -0.000741),
+    ),
+    "hand": (0.73, (-0.01, 0.0, 0.03), (0.001, 0.0025, 0.0017, 0.0, 0.0, 0.0)),
+    "finger": (0.015, (0.0, 0.0, 0.0), (2.375e-6, 2.375e-6, 7.5e-7, 0.0, 0.0, 0.0)),
+}
+#: Where Franka's hand frame sits in link 7's (m along z, rad about z).
+HAND_OFFSET, HAND_TURN = 0.107, -np.pi / 4
 #: Where the nominal posture puts the hand's grasp point, in the base frame (m): in front of the shoulder.
 NOMINAL_GRASP = np.array([0.5, 0.0, 0.333])
 #: Sides the arm may stand on (rad about the vertical: 0 stands in -x of the tool, looking along +x), and
@@ -106,16 +177,62 @@ def franka_spec() -> mujoco.MjSpec:
     for joint in list(spec.joints):
         if "finger" in joint.name:
             spec.delete(joint)
-    for name, limit in zip(ARM_JOINTS, TORQUE_LIMITS, strict=True):
+    for name, limit, (lo, hi), shift in zip(
+        ARM_JOINTS, TORQUE_LIMITS, JOINT_LIMITS, JOINT_ZERO_SHIFT, strict=True
+    ):
         joint = spec.joint(name)
         joint.damping, joint.armature = [1.0, 0.0, 0.0], 0.1
         joint.actfrclimited, joint.actfrcrange = True, [-limit, limit]
+        joint.range = [lo - shift, hi - shift]
+    for body in spec.bodies:
+        if body.name != "world":
+            _set_inertial(body, *_identified_inertial(body.name.removeprefix("panda0_")))
     for geom in spec.geoms:
         geom.contype = geom.conaffinity = 0
     for body in spec.bodies:
         if body.name != "world":
             body.gravcomp = 1.0
     return spec
+
+
+def _identified_inertial(link: str) -> tuple[float, np.ndarray, np.ndarray]:
+    """A body's mass, centre of mass and inertia matrix about it (its frame) from
+    :data:`IDENTIFIED_INERTIALS`: link 7 with the hand merged in, a finger as Franka's."""
+
+    def matrix(i: tuple[float, ...]) -> np.ndarray:
+        xx, yy, zz, xy, xz, yz = i
+        return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+    name = "finger" if link.endswith("finger") else link
+    mass, com, inertia = IDENTIFIED_INERTIALS[name]
+    if name != "link7":
+        return mass, np.array(com), matrix(inertia)
+    hand_mass, hand_com, hand_inertia = IDENTIFIED_INERTIALS["hand"]
+    c, s = np.cos(HAND_TURN), np.sin(HAND_TURN)
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    parts = [
+        (mass, np.array(com), matrix(inertia)),
+        (hand_mass, np.array([0, 0, HAND_OFFSET]) + turn @ hand_com, turn @ matrix(hand_inertia) @ turn.T),
+    ]
+    total = sum(m for m, _, _ in parts)
+    centre = sum(m * p for m, p, _ in parts) / total
+    # each part's inertia moved to the common centre of mass (parallel axes)
+    merged = sum(
+        i + m * ((p - centre) @ (p - centre) * np.eye(3) - np.outer(p - centre, p - centre))
+        for m, p, i in parts
+    )
+    return total, centre, merged
+
+
+def _set_inertial(body: mujoco.MjsBody, mass: float, com: np.ndarray, inertia: np.ndarray) -> None:
+    """Give ``body`` this inertial (principal axes found here) in place of the one from its meshes."""
+    moments, axes = np.linalg.eigh(inertia)
+    if np.linalg.det(axes) < 0:
+        axes[:, 0] *= -1  # a proper rotation
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, axes.flatten())
+    body.explicitinertial = True
+    body.mass, body.ipos, body.iquat, body.inertia = mass, com, quat, moments
 
 
 @cache

@@ -13,10 +13,14 @@ import connector_envs
 from connector_envs.arm import (
     APPROACHES,
     ARM_JOINTS,
+    IDENTIFIED_INERTIALS,
+    JOINT_LIMITS,
+    JOINT_ZERO_SHIFT,
     NOMINAL_GRASP,
     TORQUE_LIMITS,
     MissingArmModel,
     franka_folder,
+    franka_spec,
     nominal_posture,
 )
 from connector_envs.env import AssemblyEnv
@@ -46,6 +50,57 @@ def _run(env, strategy, seed):
 def _joint_ranges(env):
     ids = [env.model.joint(f"panda/{j}").id for j in ARM_JOINTS]
     return env.model.jnt_range[ids].T
+
+
+def _franka_frames(q: np.ndarray) -> list[np.ndarray]:
+    """Franka's link frames 1-7 at joint angles ``q`` (its documented modified Denavit-Hartenberg
+    parameters: a, d, alpha per joint), in the base frame."""
+    table = [(0, 0.333, 0), (0, 0, -np.pi / 2), (0, 0.316, np.pi / 2), (0.0825, 0, np.pi / 2)]
+    table += [(-0.0825, 0.384, -np.pi / 2), (0, 0, np.pi / 2), (0.088, 0, np.pi / 2)]
+    frames, T = [], np.eye(4)
+    for (a, d, alpha), theta in zip(table, q, strict=True):
+        ca, sa, ct, st = np.cos(alpha), np.sin(alpha), np.cos(theta), np.sin(theta)
+        T = T @ np.array(
+            [[ct, -st, 0, a], [st * ca, ct * ca, -sa, -d * sa], [st * sa, ct * sa, ca, d * ca], [0, 0, 0, 1]]
+        )
+        frames.append(T)
+    return frames
+
+
+def test_the_arms_links_are_frankas_with_its_identified_inertials_and_published_joint_limits():
+    model = franka_spec().compile()
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(0)
+    for _ in range(5):  # at any angles, the model's link frames are Franka's (its angles shifted at 6 and 7)
+        franka_q = np.array([rng.uniform(lo, hi) for lo, hi in JOINT_LIMITS])
+        data.qpos[:7] = franka_q - np.array(JOINT_ZERO_SHIFT)
+        mujoco.mj_kinematics(model, data)
+        for k, frame in enumerate(_franka_frames(franka_q), start=1):
+            body = model.body(f"panda0_link{k}").id
+            assert np.allclose(data.xpos[body], frame[:3, 3], atol=1e-4)
+            assert np.allclose(data.xmat[body].reshape(3, 3), frame[:3, :3], atol=2e-3)  # the model's 1.57
+    shifted = [(lo - s, hi - s) for (lo, hi), s in zip(JOINT_LIMITS, JOINT_ZERO_SHIFT, strict=True)]
+    assert np.allclose(model.jnt_range[:7], shifted)
+    # positive control of the frames: without the shift, link 7 is turned 45 degrees off Franka's
+    data.qpos[:7] = 0.0
+    mujoco.mj_kinematics(model, data)
+    assert not np.allclose(
+        data.xmat[model.body("panda0_link7").id].reshape(3, 3),
+        _franka_frames(np.zeros(7))[6][:3, :3],
+        atol=0.1,
+    )
+    for k in range(7):  # the identified inertials, not the meshes' uniform density (links 0-6)
+        mass, com, _ = IDENTIFIED_INERTIALS[f"link{k}"]
+        body = model.body(f"panda0_link{k}").id
+        assert model.body_mass[body] == pytest.approx(mass) and np.allclose(model.body_ipos[body], com)
+    link7 = model.body("panda0_link7").id  # link 7 carries the hand: Franka's two masses, its centre between
+    assert model.body_mass[link7] == pytest.approx(
+        IDENTIFIED_INERTIALS["link7"][0] + IDENTIFIED_INERTIALS["hand"][0]
+    )
+    assert IDENTIFIED_INERTIALS["link7"][1][2] < model.body_ipos[link7][2] < 0.107 + 0.03
+    assert model.body_mass.sum() == pytest.approx(
+        0.629769 + 4.970684 + 0.646926 + 3.228604 + 3.587895 + 1.225946 + 1.666555 + 0.735522 + 0.73 + 0.03
+    )
 
 
 def test_every_operation_starts_where_the_floating_gripper_does_inside_the_joint_limits():
