@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: run test test-slow test-all lint format bench venv clean demo leaderboard-full leaderboard-assembly leaderboard-production leaderboard-perception
+.PHONY: run test test-slow test-all lint format bench venv clean demo leaderboard-full leaderboard-assembly leaderboard-production leaderboard-perception leaderboard-panda
 
 venv: $(STAMP)
 
@@ -33,8 +33,13 @@ leaderboard-production: $(STAMP)
 leaderboard-perception: $(STAMP)
 	$(BIN)/connector-envs leaderboard --protocol perception --trials 100 --workers 2 --out baselines/leaderboard-perception
 
+# The paper level with the Franka Panda instead of the floating gripper (a protocol of its own).
+leaderboard-panda: $(STAMP)
+	$(BIN)/connector-envs leaderboard --set robot=panda --trials 100 --workers 2 --out baselines/leaderboard-panda
+
+# Every task's whole assembly as one episode (the tasks named: the folder's first run held two of them).
 leaderboard-assembly: $(STAMP)
-	$(BIN)/connector-envs leaderboard --track assembly --trials 100 --workers 2 --out baselines/assembly-paper
+	$(BIN)/connector-envs leaderboard --track assembly --tasks chair shoe_shelf plane lego_figure --trials 100 --workers 2 --out baselines/assembly-paper
 
 demo: $(STAMP)
 	$(BIN)/connector-envs demo --out out/demo
