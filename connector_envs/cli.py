@@ -486,7 +486,7 @@ def _either(names: Sequence[str]) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     from .registry import TASKS
-    from .rl.train import ALGOS
+    from .rl.train import ALGOS, VEC_KINDS
 
     parser = argparse.ArgumentParser(prog="connector-envs", description=__doc__)
     parser.add_argument("--version", action=_Version)
@@ -606,7 +606,13 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument(
         "--eval-episodes", type=int, default=10, help="episodes per callback evaluation (seeds below 10 000)"
     )
-    tr.add_argument("--vec", choices=("dummy", "subproc"), default="dummy")
+    tr.add_argument(
+        "--vec",
+        choices=VEC_KINDS,
+        default="dummy",
+        help="dummy: every env in this process; grouped: one process per core, each stepping a group of the "
+        "envs; subproc: a process per env (docs/benchmarks.md measures them)",
+    )
     tr.add_argument(
         "--residual",
         choices=tuple(STRATEGIES),

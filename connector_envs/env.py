@@ -37,7 +37,7 @@ from .faults import detect_fault
 from .geometry import Pose, quat, rotation_vector, yaw
 from .graph import Operation
 from .gripper import FloatingGripper, GripperConfig
-from .mechanics import ConnectionMechanics, State
+from .mechanics import STATE_NAMES, ConnectionMechanics, State
 from .model import (
     FIXED_BITS,
     HELD_BITS,
@@ -602,7 +602,8 @@ class AssemblyEnv(gym.Env):
         """The connections' state machines advanced, the step judged once (:meth:`_evaluate`), its reward,
         the end of the operation (the next one begun in full-task mode) or of the episode."""
         mech = self._mechanics
-        errors = self._held_error(plan)  # before the mechanics weld anything (a weld moves nothing)
+        poses = self._held_poses(plan)  # before the mechanics weld anything (a weld moves nothing)
+        errors = pose_error(*poses, plan.axisymmetric)
         fastened_now = mech.update(plan, *errors)
         judged = self._evaluate(plan, errors)
         cfg = self.config
@@ -619,7 +620,7 @@ class AssemblyEnv(gym.Env):
         terminated = truncated = False
         if judged.fastened:
             self._op_success[self._k] = judged.success  # before the info, which reports it
-        info = self._info(terms, (judged.rotation_error, judged.translation_error))
+        info = self._info(terms, (judged.rotation_error, judged.translation_error), poses)
         if judged.fastened:
             info["is_success"] = judged.success
             if self.operation is not None or self._k == len(self._ops) - 1:
@@ -652,14 +653,12 @@ class AssemblyEnv(gym.Env):
         ref = body_pose(self.data, self.index.bodies[plan.reference])
         return ref.compose(self._design[plan.reference].inverse()).compose(self._design[plan.grasp])
 
-    def _held_error(self, plan: OperationPlan) -> tuple[float, float]:
-        actual = body_pose(self.data, self.index.bodies[plan.grasp])
-        return pose_error(actual, self._ground_truth(plan), plan.axisymmetric)
+    def _held_poses(self, plan: OperationPlan) -> tuple[Pose, Pose]:
+        """The held component's actual pose and its ground truth (world)."""
+        return body_pose(self.data, self.index.bodies[plan.grasp]), self._ground_truth(plan)
 
-    def _rotation_error_vector(self, plan: OperationPlan) -> np.ndarray:
-        """Rotation vector (world) taking the held component's true orientation to its ground truth."""
-        actual = body_pose(self.data, self.index.bodies[plan.grasp]).R
-        return rotation_vector(self._ground_truth(plan).R @ actual.T)
+    def _held_error(self, plan: OperationPlan) -> tuple[float, float]:
+        return pose_error(*self._held_poses(plan), plan.axisymmetric)
 
     def _true_distance(self, plan: OperationPlan) -> float:
         f, h = plan.pairs[0]
@@ -702,18 +701,27 @@ class AssemblyEnv(gym.Env):
         observed["state"] = state
         return {key: observed[key] for key in entries}  # the space's order
 
-    def _info(self, terms: dict[str, float], errors: tuple[float, float] | None = None) -> dict[str, Any]:
+    def _info(
+        self,
+        terms: dict[str, float],
+        errors: tuple[float, float] | None = None,
+        poses: tuple[Pose, Pose] | None = None,
+    ) -> dict[str, Any]:
+        """The step's info (``errors`` and the held component's ``poses``, actual and true: this step's, if
+        already measured)."""
         plan, states = self._plan(self._k), self._mechanics.states
-        rot_err, trans_err = errors or self._held_error(plan)
+        actual, truth = poses or self._held_poses(plan)
+        rot_err, trans_err = errors or pose_error(actual, truth, plan.axisymmetric)
         return {
             **self._operation_info(),
             "rotation_error": rot_err,
             "translation_error": trans_err,
-            "connections": {i: s.name.lower() for i, s in states[self._k].items()},
-            "all_connections": {k: {i: s.name.lower() for i, s in v.items()} for k, v in states.items()},
+            "connections": {i: STATE_NAMES[s] for i, s in states[self._k].items()},
+            "all_connections": {k: {i: STATE_NAMES[s] for i, s in v.items()} for k, v in states.items()},
             "held_attachment_error": self.data.site_xpos[plan.pairs[0][1]]
             - self.data.site_xpos[plan.pairs[0][0]],
-            "held_rotation_error": self._rotation_error_vector(plan),
+            # the rotation vector (world) taking the held component's true orientation to its ground truth
+            "held_rotation_error": rotation_vector(truth.R @ actual.R.T),
             "operation_success": dict(self._op_success),
             "screw_progress": self._mechanics.progress,
             "perturbation": self.perturbation,

@@ -65,6 +65,10 @@ class State(IntEnum):
     FASTENED = 3
 
 
+#: Each state's name as the info reports it (looked up once: an enum's ``name`` is slow at every step).
+STATE_NAMES = {s: s.name.lower() for s in State}
+
+
 def lip_force(model: mujoco.MjModel, data: mujoco.MjData, slot: Slot, out: np.ndarray) -> float:
     """The axial force (N, along the pilot hole's axis) the screw's shank presses on its thread's lip with:
     the normal forces of the shank's contacts with the lip's pieces, projected on the slot's axis."""

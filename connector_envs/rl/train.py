@@ -196,6 +196,10 @@ def _make_env(
     return make
 
 
+#: How the training envs are held (:func:`make_vec_env`).
+VEC_KINDS = ("dummy", "grouped", "subproc")
+
+
 def make_vec_env(
     env_id: str,
     operation: int,
@@ -207,15 +211,29 @@ def make_vec_env(
     gamma: float = 0.99,
 ) -> Any:
     """``n_envs`` copies of the single-operation env (made with ``env_kwargs``) seen through ``inputs``;
-    ``vec`` "dummy" (one process, the fastest here for small n: see docs/benchmarks.md) or "subproc".
-    ``gamma`` is the training's discount (a scripted screw turn's rewards are discounted by it)."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    ``vec`` one of :data:`VEC_KINDS`: "dummy" (every env in this process), "grouped" (one process per core,
+    each stepping its group of envs per message: :class:`~connector_envs.rl.vec.GroupedSubprocVecEnv`) or
+    "subproc" (SB3's, a process per env); docs/benchmarks.md measures them. All three give the same
+    rollouts. ``gamma`` is the training's discount (a scripted screw turn's rewards are discounted by it).
 
+    Raises:
+        ValueError: an unknown ``vec`` (the message lists the valid ones).
+    """
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from .vec import FreshInfoDummyVecEnv, GroupedSubprocVecEnv
+
+    if vec not in VEC_KINDS:
+        raise ValueError(f"unknown vec {vec!r}; valid: {', '.join(VEC_KINDS)}")
     fns = [
         _make_env(env_id, operation, seed, i, inputs or PolicyInputs(), env_kwargs or {}, gamma)
         for i in range(n_envs)
     ]
-    return SubprocVecEnv(fns) if vec == "subproc" else DummyVecEnv(fns)
+    if vec == "subproc":
+        return SubprocVecEnv(fns)
+    if vec == "grouped":
+        return GroupedSubprocVecEnv(fns)
+    return FreshInfoDummyVecEnv(fns)
 
 
 def train(
