@@ -34,7 +34,7 @@ from .contract import (
 )
 from .errors import ConnectorEnvsError
 from .faults import detect_fault
-from .geometry import Pose, quat, rotation_vector, yaw
+from .geometry import Pose, clamp, length, quat, rotation_vector, yaw
 from .graph import Operation
 from .gripper import FloatingGripper, GripperConfig
 from .mechanics import STATE_NAMES, ConnectionMechanics, State
@@ -406,7 +406,7 @@ class AssemblyEnv(gym.Env):
         obs = self._observe()
         if self._sensor_errors:
             seconds = self._elapsed / self.config.control_frequency
-            obs = np.clip(obs + self._bias + self._drift * seconds, -self._bound, self._bound).astype(
+            obs = clamp(obs + self._bias + self._drift * seconds, -self._bound, self._bound).astype(
                 np.float32
             )
         if not self._sensed:
@@ -592,7 +592,7 @@ class AssemblyEnv(gym.Env):
 
     def _simulate(self, action: np.ndarray) -> str:
         """One control step of the gripper's command; the simulator fault it caused ("" when none)."""
-        self.gripper.command(self.data, np.clip(action, -1.0, 1.0) * ACTION_SCALE)
+        self.gripper.command(self.data, clamp(action, -1.0, 1.0) * ACTION_SCALE)
         warnings_before = int(self.data.warning.number.sum())
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
         self._op_steps += 1
@@ -662,7 +662,7 @@ class AssemblyEnv(gym.Env):
 
     def _true_distance(self, plan: OperationPlan) -> float:
         f, h = plan.pairs[0]
-        return float(np.linalg.norm(self.data.site_xpos[h] - self.data.site_xpos[f]))
+        return length(self.data.site_xpos[h] - self.data.site_xpos[f])
 
     def _observe(self) -> np.ndarray:
         plan = self._plan(self._k)
@@ -685,7 +685,7 @@ class AssemblyEnv(gym.Env):
         )
         if self.config.sensor_noise:
             obs = obs + self._noise_rng.normal(0.0, self._noise_std)
-        return np.clip(obs, -self._bound, self._bound).astype(np.float32)
+        return clamp(obs, -self._bound, self._bound).astype(np.float32)
 
     def _emit(self, state: np.ndarray | None) -> Any:
         """The observation of ``obs_mode`` from the state vector (None: a faulted step's, all zeros)."""

@@ -26,7 +26,7 @@ def detect_fault(model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, 
     if int(data.warning.number.sum()) > warnings_before:
         kinds = [mujoco.mjtWarning(i).name for i in np.nonzero(data.warning.number)[0]]
         return f"MuJoCo warning {', '.join(kinds)}"
-    if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+    if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
         return "non-finite state"
     speeds = np.linalg.norm(data.qvel[index.free_dofs], axis=1)
     if speeds.size and float(speeds.max()) > MAX_BODY_SPEED:

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from .contract import SERVO_LAG, SERVO_STIFFNESS
-from .geometry import Pose
+from .geometry import Pose, clamp
 
 JOINTS = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -165,7 +165,7 @@ class FloatingGripper:
         target within its lag of the joint's actual position (bounded push, no wind-up)."""
         q = data.qpos[self._qadr]
         target = data.ctrl[self._act] + delta
-        data.ctrl[self._act] = np.clip(target, q - self._lag, q + self._lag)
+        data.ctrl[self._act] = clamp(target, q - self._lag, q + self._lag)
 
     def flange_pose(self, data: mujoco.MjData) -> Pose:
         return Pose(data.xmat[self._flange].reshape(3, 3).copy(), data.xpos[self._flange].copy())

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from .geometry import Pose, yaw
+from .geometry import Pose, clamp_scalar, length, yaw
 from .graph import Operation
 from .gripper import FloatingGripper
 from .model import SceneIndex, Slot
@@ -99,8 +99,8 @@ def pair_error(data: mujoco.MjData, fixed_site: int, held_site: int) -> tuple[fl
     nh = data.site_xmat[held_site].reshape(3, 3)[:, 2]
     d = ph - pf
     axial = float(d @ nf)
-    lateral = float(np.linalg.norm(d - axial * nf))
-    angle = float(np.arccos(np.clip(-nh @ nf, -1.0, 1.0)))
+    lateral = length(d - axial * nf)
+    angle = float(np.arccos(clamp_scalar(-nh @ nf, -1.0, 1.0)))
     return axial, lateral, angle
 
 
@@ -165,7 +165,7 @@ class ConnectionMechanics:
             return self._update_screw(plan)
         errors = [pair_error(data, f, h) for f, h in plan.pairs]
         now = data.xpos[self.index.bodies[plan.grasp]].copy()
-        settled = float(np.linalg.norm(now - self.last_held)) < SETTLED_MOTION
+        settled = length(now - self.last_held) < SETTLED_MOTION
         self.last_held = now
         seated = (
             all(abs(a) < SEAT_AXIAL and lat < SEAT_LATERAL and ang < SEAT_ANGLE for a, lat, ang in errors)

@@ -10,7 +10,7 @@ from collections.abc import Iterable
 import mujoco
 import numpy as np
 
-from .geometry import Pose, geodesic_distance
+from .geometry import Pose, clamp_scalar, geodesic_distance, length
 from .model import SceneIndex
 
 #: Weight of a weld's rotational residual against its translational one (MuJoCo's torquescale). At 1 a
@@ -70,9 +70,9 @@ def release(data: mujoco.MjData, eqs: np.ndarray | list[int]) -> None:
 def pose_error(actual: Pose, truth: Pose, axisymmetric: bool = False) -> tuple[float, float]:
     """``(rotation rad, translation m)`` of a pose against the truth; for axisymmetric bodies (dowels,
     screws) the spin about their axis does not count."""
-    trans = float(np.linalg.norm(actual.t - truth.t))
+    trans = length(actual.t - truth.t)
     if axisymmetric:
-        rot = float(np.arccos(np.clip(actual.R[:, 2] @ truth.R[:, 2], -1.0, 1.0)))
+        rot = float(np.arccos(clamp_scalar(actual.R[:, 2] @ truth.R[:, 2], -1.0, 1.0)))
     else:
         rot = geodesic_distance(actual.R, truth.R)
     return rot, trans
