@@ -62,7 +62,8 @@ def test_grouped_and_fresh_info_envs_step_exactly_as_sb3s_dummy_vec_env():
     assert sum(int(d.sum()) for _, _, d, _ in reference[1:]) >= N_ENVS * 2  # episodes ended and reset
     assert any("terminal_observation" in i for _, _, _, infos in reference[1:] for i in infos)
     assert _same(reference, _rollout(FreshInfoDummyVecEnv(_fns())))
-    assert _same(reference, _rollout(GroupedSubprocVecEnv(_fns(), workers=2)))
+    assert _same(reference, _rollout(GroupedSubprocVecEnv(_fns(), workers=2)))  # one group in this process
+    assert _same(reference, _rollout(GroupedSubprocVecEnv(_fns(), workers=2, local_group=False)))
     # positive control: another seed of the reset is another rollout, which the comparison sees
     assert not _same(reference, _rollout(GroupedSubprocVecEnv(_fns(), workers=2), seed=8))
 
@@ -76,8 +77,9 @@ def test_the_fresh_info_env_hands_out_new_infos_every_step():
     vec.close()
 
 
-def test_the_grouped_envs_attributes_and_methods_reach_the_envs_named():
-    vec = GroupedSubprocVecEnv(_fns(), workers=2)
+@pytest.mark.parametrize("local_group", [True, False])
+def test_the_grouped_envs_attributes_and_methods_reach_the_envs_named(local_group):
+    vec = GroupedSubprocVecEnv(_fns(), workers=2, local_group=local_group)
     try:
         vec.env_method("set_perturbation", 0.004, indices=[1, 3])  # one env in each group
         assert vec.get_attr("perturbation") == [0.003, 0.004, 0.003, 0.004, 0.003]

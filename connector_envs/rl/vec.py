@@ -2,10 +2,11 @@
 
 Stable-Baselines3's ``SubprocVecEnv`` gives every env a process of its own and crosses a pipe per env and
 step, so a rollout waits on one round trip per env and step; its ``DummyVecEnv`` steps every env in the
-learner's process, one core. :class:`GroupedSubprocVecEnv` splits the envs into ``workers`` groups (one per
-core), each a ``DummyVecEnv`` in a process of its own: one message per group and step carries the group's
-actions and brings back its observations, rewards, dones and infos, while the learner's process only runs
-the policy. The semantics are ``DummyVecEnv``'s (auto-reset with ``terminal_observation`` in the info,
+learner's process, one core. :class:`GroupedSubprocVecEnv` splits the envs into one group per core, the
+first stepped in the learner's own process and each other one in a worker process: one message per worker
+and step carries the group's actions and brings back its observations, rewards, dones and infos, and the
+learner steps its own group meanwhile (a learner that only waited would make one process more than
+cores). The semantics are ``DummyVecEnv``'s (auto-reset with ``terminal_observation`` in the info,
 ``reset_infos``, seeds and options per env), env by env: the same envs and seeds give the same rollouts
 (tested).
 
@@ -49,6 +50,29 @@ class FreshInfoDummyVecEnv(DummyVecEnv):
         return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), list(self.buf_infos)
 
 
+def _handle(group: FreshInfoDummyVecEnv, cmd: str, data: Any) -> Any:
+    """Carry out one of the learner's commands on a group of envs; its reply."""
+    if cmd == "step":
+        group.step_async(data)
+        return group.step_wait()
+    if cmd == "reset":
+        group._seeds, group._options = data  # this group's share of the learner's
+        obs = group.reset()
+        return obs, group.reset_infos
+    if cmd == "spaces":
+        return group.observation_space, group.action_space
+    if cmd == "env_method":
+        name, args, kwargs, indices = data
+        return group.env_method(name, *args, indices=indices, **kwargs)
+    if cmd == "get_attr":
+        return group.get_attr(data[0], data[1])
+    if cmd == "set_attr":
+        return group.set_attr(data[0], data[1], data[2])
+    if cmd == "is_wrapped":
+        return group.env_is_wrapped(data[0], data[1])
+    raise ValueError(f"unknown command {cmd!r}")
+
+
 def _serve(remote: Any, parent_remote: Any, fns: CloudpickleWrapper) -> None:
     """A worker: a :class:`FreshInfoDummyVecEnv` over its group's envs, driven by the learner's messages."""
     parent_remote.close()
@@ -59,28 +83,9 @@ def _serve(remote: Any, parent_remote: Any, fns: CloudpickleWrapper) -> None:
                 cmd, data = remote.recv()
             except EOFError:
                 break
-            if cmd == "step":
-                group.step_async(data)
-                remote.send(group.step_wait())
-            elif cmd == "reset":
-                group._seeds, group._options = data  # this group's share of the learner's
-                obs = group.reset()
-                remote.send((obs, group.reset_infos))
-            elif cmd == "spaces":
-                remote.send((group.observation_space, group.action_space))
-            elif cmd == "env_method":
-                name, args, kwargs, indices = data
-                remote.send(group.env_method(name, *args, indices=indices, **kwargs))
-            elif cmd == "get_attr":
-                remote.send(group.get_attr(data[0], data[1]))
-            elif cmd == "set_attr":
-                remote.send(group.set_attr(data[0], data[1], data[2]))
-            elif cmd == "is_wrapped":
-                remote.send(group.env_is_wrapped(data[0], data[1]))
-            elif cmd == "close":
+            if cmd == "close":
                 break
-            else:
-                raise ValueError(f"unknown command {cmd!r}")
+            remote.send(_handle(group, cmd, data))
     except KeyboardInterrupt:
         pass
     finally:
@@ -88,13 +93,37 @@ def _serve(remote: Any, parent_remote: Any, fns: CloudpickleWrapper) -> None:
         remote.close()
 
 
+class _LocalGroup:
+    """A group of envs in the learner's own process, behind a worker's ``send`` / ``recv``: a command is
+    carried out when its reply is asked for, after the workers have been sent theirs, so the learner steps
+    its group while they step theirs."""
+
+    def __init__(self, fns: list[Callable[[], gym.Env]]):
+        self.group = FreshInfoDummyVecEnv(fns)
+        self._pending: tuple[str, Any] | None = None
+
+    def send(self, message: tuple[str, Any]) -> None:
+        if message[0] == "close":
+            self.group.close()
+        else:
+            self._pending = message
+
+    def recv(self) -> Any:
+        assert self._pending is not None, "recv without a command"
+        (cmd, data), self._pending = self._pending, None
+        return _handle(self.group, cmd, data)
+
+
 class GroupedSubprocVecEnv(VecEnv):
-    """``len(env_fns)`` envs in ``workers`` processes, each stepping its group of envs per message.
+    """``len(env_fns)`` envs in ``workers`` groups, each stepped by a process of its own per message (the
+    first by the learner's process itself, unless ``local_group`` is False).
 
     Args:
         env_fns: functions that each make one env (as for ``SubprocVecEnv``).
-        workers: how many processes (default: one per CPU, at most one per env); env ``i`` lives in
-            worker ``i * workers // len(env_fns)`` (contiguous groups of nearly equal size).
+        workers: how many groups (default: one per CPU, at most one per env); env ``i`` is in group
+            ``i * workers // len(env_fns)`` (contiguous groups of nearly equal size).
+        local_group: the first group steps in the learner's own process (default), which would otherwise
+            wait while the workers step: one process per core in all, not one more than the cores.
         start_method: multiprocessing's (default ``forkserver`` where available, else ``spawn``).
 
     Raises:
@@ -105,6 +134,7 @@ class GroupedSubprocVecEnv(VecEnv):
         self,
         env_fns: Sequence[Callable[[], gym.Env]],
         workers: int | None = None,
+        local_group: bool = True,
         start_method: str | None = None,
     ):
         n = len(env_fns)
@@ -118,17 +148,21 @@ class GroupedSubprocVecEnv(VecEnv):
         if start_method is None:
             start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
         ctx = mp.get_context(start_method)
-        self._remotes, self._processes = [], []
-        for group in self._groups:
+        self._links: list[Any] = []
+        self._processes = []
+        for w, group in enumerate(self._groups):
+            if w == 0 and local_group:
+                self._links.append(_LocalGroup([env_fns[i] for i in group]))
+                continue
             remote, worker_remote = ctx.Pipe()
             fns = CloudpickleWrapper([env_fns[i] for i in group])
             process = ctx.Process(target=_serve, args=(worker_remote, remote, fns), daemon=True)
             process.start()
             worker_remote.close()
-            self._remotes.append(remote)
+            self._links.append(remote)
             self._processes.append(process)
-        self._remotes[0].send(("spaces", None))
-        observation_space, action_space = self._remotes[0].recv()
+        self._links[0].send(("spaces", None))
+        observation_space, action_space = self._links[0].recv()
         super().__init__(n, observation_space, action_space)
         self._actions: np.ndarray | None = None
         self.closed = False
@@ -136,11 +170,11 @@ class GroupedSubprocVecEnv(VecEnv):
     # ---- stepping ------------------------------------------------------------------------------------
     def step_async(self, actions: np.ndarray) -> None:
         actions = np.asarray(actions)
-        for remote, group in zip(self._remotes, self._groups, strict=True):
-            remote.send(("step", actions[group]))
+        for remote, group in zip(self._links, self._groups, strict=True):
+            remote.send(("step", actions[group]))  # the learner's own group steps when step_wait asks
 
     def step_wait(self) -> VecEnvStepReturn:
-        parts = [remote.recv() for remote in self._remotes]
+        parts = [remote.recv() for remote in self._links]
         obs = _stack([p[0] for p in parts])
         rewards = np.concatenate([p[1] for p in parts])
         dones = np.concatenate([p[2] for p in parts])
@@ -148,9 +182,9 @@ class GroupedSubprocVecEnv(VecEnv):
         return obs, rewards, dones, infos
 
     def reset(self) -> VecEnvObs:
-        for remote, group in zip(self._remotes, self._groups, strict=True):
+        for remote, group in zip(self._links, self._groups, strict=True):
             remote.send(("reset", ([self._seeds[i] for i in group], [self._options[i] for i in group])))
-        parts = [remote.recv() for remote in self._remotes]
+        parts = [remote.recv() for remote in self._links]
         self.reset_infos = [info for _, infos in parts for info in infos]
         self._reset_seeds()
         self._reset_options()
@@ -159,7 +193,7 @@ class GroupedSubprocVecEnv(VecEnv):
     def close(self) -> None:
         if self.closed:
             return
-        for remote in self._remotes:
+        for remote in reversed(self._links):  # the workers first, the learner's own group last
             try:
                 remote.send(("close", None))
             except (BrokenPipeError, OSError):
@@ -183,16 +217,16 @@ class GroupedSubprocVecEnv(VecEnv):
     def _ask(self, cmd: str, make: Callable[[list[int]], tuple], indices: VecEnvIndices) -> list[Any]:
         asked = self._by_worker(indices)
         for w, local in asked:
-            self._remotes[w].send((cmd, make(local)))
-        return [value for w, _ in asked for value in self._remotes[w].recv()]
+            self._links[w].send((cmd, make(local)))
+        return [value for w, _ in asked for value in self._links[w].recv()]
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         return self._ask("get_attr", lambda local: (attr_name, local), indices)
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         for w, local in self._by_worker(indices):
-            self._remotes[w].send(("set_attr", (attr_name, value, local)))
-            self._remotes[w].recv()
+            self._links[w].send(("set_attr", (attr_name, value, local)))
+            self._links[w].recv()
 
     def env_method(
         self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs
