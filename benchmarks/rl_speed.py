@@ -1,8 +1,8 @@
 """Env steps per second of a PPO rollout, and where its time goes (#31 items 1 and 3).
 
 PPO (Stable-Baselines3, the training's own settings: ``MlpPolicy``, observations and rewards normalised
-by ``VecNormalize``) collects ``--steps`` env steps on the plane's first dowel (operation 1) with
-``--envs`` envs, once per way of holding the envs:
+by ``VecNormalize``) collects ``--steps`` env steps on the plane's first dowel (operation 1) with each
+number of envs of ``--envs`` (the shipped hyperparameters use 2), once per way of holding the envs:
 
 - ``dummy``: SB3's ``DummyVecEnv`` (every env in the learner's process; ``train --vec dummy`` until now);
 - ``fresh``: :class:`~connector_envs.rl.vec.FreshInfoDummyVecEnv` (the same without the deep copy of every
@@ -21,7 +21,7 @@ the rollout spent in the simulation (``mj_step``), the connection mechanics and 
 of raw ``mj_step`` calls on Gymnasium's ``humanoid.xml`` (the anchor, measured before and after in the
 same run): the machines here are shared. Run from the repository root::
 
-    python benchmarks/rl_speed.py [--steps 8192] [--envs 8] [--write docs/benchmarks.md]
+    python benchmarks/rl_speed.py [--steps 8192] [--envs 2 32] [--write docs/benchmarks.md]
 """
 
 from __future__ import annotations
@@ -156,6 +156,7 @@ def measure(way: str, episode: str, steps: int, envs: int, seed: int = 0) -> dic
     result = {
         "way": way,
         "episode": episode,
+        "envs": envs,
         "rollout": clock.steps / clock.seconds,
         "overall": model.num_timesteps / overall,
     }
@@ -171,31 +172,32 @@ def _humanoid_timestep() -> float:
     return float(mujoco.MjModel.from_xml_path(str(path)).opt.timestep)
 
 
-def report(steps: int, envs: int) -> str:
+def report(steps: int, env_counts: list[int]) -> str:
     torch.set_num_threads(1)
     per_call = _humanoid_timestep()
     anchor = anchor_speed() / per_call  # raw mj_step calls per wall second
     rows = []
-    for episode in EPISODES:
-        for way in WAYS:
-            r = measure(way, episode, steps, envs)
-            print(
-                f"{episode} {way}: rollout {r['rollout']:.0f} steps/s, overall {r['overall']:.0f}",
-                file=sys.stderr,
-            )
-            rows.append(r)
+    for envs in env_counts:
+        for episode in EPISODES:
+            for way in WAYS:
+                r = measure(way, episode, steps, envs)
+                print(
+                    f"{envs} envs, {episode} {way}: rollout {r['rollout']:.0f} steps/s, overall {r['overall']:.0f}",
+                    file=sys.stderr,
+                )
+                rows.append(r)
     after = anchor_speed() / per_call
     anchor = (anchor + after) / 2
     lines = [
         f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, MuJoCo "
         f"{mujoco.__version__}, torch {torch.__version__} (1 thread). Anchor: raw `mj_step` of Gymnasium's "
-        f"`humanoid.xml`, {anchor:.0f} calls per wall s. PPO on the plane's op 1, {envs} envs, "
+        f"`humanoid.xml`, {anchor:.0f} calls per wall s. PPO on the plane's op 1, "
         f"{steps} env steps each row; short episodes end after 20 steps, long ones after 400.",
         "",
-        "| episodes | envs held | rollout steps/s | ratio to anchor | with updates, steps/s | "
+        "| envs | episodes | envs held | rollout steps/s | ratio to anchor | with updates, steps/s | "
         + " | ".join(PARTS)
         + " | rest |",
-        "|---|---|---|---|---|" + "---|" * (len(PARTS) + 1),
+        "|---|---|---|---|---|---|" + "---|" * (len(PARTS) + 1),
     ]
     for r in rows:
         parts = r.get("parts")
@@ -205,9 +207,8 @@ def report(steps: int, envs: int) -> str:
             else ["(other processes)"] + [""] * len(PARTS)
         )
         lines.append(
-            f"| {r['episode']} | {r['way']} | {r['rollout']:.0f} | {r['rollout'] / anchor:.3f} | {r['overall']:.0f} | "
-            + " | ".join(shares)
-            + " |"
+            f"| {r['envs']} | {r['episode']} | {r['way']} | {r['rollout']:.0f} | {r['rollout'] / anchor:.3f} | "
+            f"{r['overall']:.0f} | " + " | ".join(shares) + " |"
         )
     return "\n".join(lines)
 
@@ -215,10 +216,10 @@ def report(steps: int, envs: int) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=8192, help="env steps per measurement")
-    ap.add_argument("--envs", type=int, default=8)
+    ap.add_argument("--envs", type=int, nargs="+", default=[2, 32], help="numbers of envs to measure with")
     ap.add_argument("--write", type=Path, help="replace the rl-speed section of this file")
     args = ap.parse_args()
-    command = f"python benchmarks/rl_speed.py --steps {args.steps} --envs {args.envs}"
+    command = f"python benchmarks/rl_speed.py --steps {args.steps} --envs {' '.join(map(str, args.envs))}"
     text = f"Made by `{command}`.\n\n" + report(args.steps, args.envs)
     print(text)
     if args.write:
