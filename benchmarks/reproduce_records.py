@@ -14,8 +14,11 @@ A success that flips is listed as such: a physics or speed change must explain e
 Exact reproduction holds on the CPU that made the records. On another CPU a trial can come out the same
 (steps, fastening, success) with errors that differ from the sixth digit on: measured on an AMD EPYC host
 against records made elsewhere, 6 of 32 sampled records (all six screw trials of the sample) did, none
-flipped. So a refactor is checked on one machine against records made there, or against a run of the base
-commit on that machine.
+flipped. The assembly track's long episodes carry such a difference on and let it grow: of its plane and
+LEGO records (made on 2026-12-20 on another host), 6 sampled differ here in steps as well (1 560 -> 975 for
+one), none flipped, and the very commit that made them gives this host's numbers, not theirs; its shoe
+shelf records, made here, reproduce 4 of 4. So a refactor is checked on one machine against records made
+there, or against a run of the base commit on that machine.
 """
 
 from __future__ import annotations
