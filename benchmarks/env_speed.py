@@ -55,8 +55,9 @@ def workload_speed(
     robot: str = "floating",
 ) -> dict[str, float]:
     """Grid Search trials on one operation: sim s per wall s of ``env.step`` and of raw ``mj_step`` on the
-    same recorded states, the mean contact count and the successes. ``fixture`` is the env's; ``multiccd``
-    overrides the env's choice of contact points per pair (None: the env's); ``robot`` the embodiment."""
+    same recorded states, the mean contact count, the successes and a reset's mean wall time (ms).
+    ``fixture`` is the env's; ``multiccd`` overrides the env's choice of contact points per pair (None: the
+    env's); ``robot`` the embodiment."""
     kwargs = {"fixture": fixture} if fixture != "static" else {}
     if robot != "floating":  # (older checkouts, run by speed_history.py, have no robot argument)
         kwargs["robot"] = robot
@@ -64,10 +65,12 @@ def workload_speed(
     wrapped = HideGroundTruth(env)
     model, data = env.model, env.data
     states, eq_data, contacts = [], [], []
-    wall, steps, successes = 0.0, 0, 0
+    wall, steps, successes, resets = 0.0, 0, 0, 0.0
     for seed in range(trials):  # tuning seeds: nothing here is a leaderboard result
         strategy = GridSearch(seed=seed)
+        t0 = time.perf_counter()
         obs, info = wrapped.reset(seed=env_seed(task, operation, seed))
+        resets += time.perf_counter() - t0
         if multiccd is not None:  # (imported here: older checkouts, run by speed_history.py, lack it)
             from connector_envs.model import set_multiple_contact_points
 
@@ -104,6 +107,7 @@ def workload_speed(
         "steps": steps,
         "successes": successes,
         "trials": trials,
+        "reset_ms": 1000 * resets / trials,
     }
 
 
@@ -118,8 +122,8 @@ def report(trials: int, fixture: str = "static", multiccd: bool | None = None) -
         f"({machine()}). Grid Search, {trials} trials per operation on seeds 0-{trials - 1}.",
         "",
         "| task | op | sim s / wall s | ratio to anchor | raw mj_step, same states | env / raw | contacts "
-        "(mean) | steps | successes |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "(mean) | steps | successes | reset (ms) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for task, op in WORKLOADS:
         r = workload_speed(task, op, trials, fixture, multiccd)
@@ -127,7 +131,7 @@ def report(trials: int, fixture: str = "static", multiccd: bool | None = None) -
         ratio = r["env"] / ((anchor + anchor_after) / 2)
         lines.append(
             f"| {task} | {op} | {r['env']:.1f} | {ratio:.2f} | {r['raw']:.1f} | {r['env'] / r['raw']:.2f} "
-            f"| {r['contacts']:.0f} | {r['steps']} | {r['successes']}/{r['trials']} |"
+            f"| {r['contacts']:.0f} | {r['steps']} | {r['successes']}/{r['trials']} | {r['reset_ms']:.1f} |"
         )
         anchor = anchor_after
     return "\n".join(lines)
