@@ -56,6 +56,7 @@ import numpy as np
 from .contract import SERVO_LAG, SERVO_STIFFNESS
 from .errors import ConnectorEnvsError
 from .geometry import Pose, rotation_vector
+from .geometry import yaw as z_rotation
 from .gripper import add_wrench_sensors
 from .model import HELD_BITS, TABLE_TOP
 
@@ -208,8 +209,7 @@ def _identified_inertial(link: str) -> tuple[float, np.ndarray, np.ndarray]:
     if name != "link7":
         return mass, np.array(com), matrix(inertia)
     hand_mass, hand_com, hand_inertia = IDENTIFIED_INERTIALS["hand"]
-    c, s = np.cos(HAND_TURN), np.sin(HAND_TURN)
-    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    turn = z_rotation(HAND_TURN)
     parts = [
         (mass, np.array(com), matrix(inertia)),
         (hand_mass, np.array([0, 0, HAND_OFFSET]) + turn @ hand_com, turn @ matrix(hand_inertia) @ turn.T),
@@ -423,10 +423,8 @@ class PandaArm:
         self._colliding = np.array(
             [g for g in range(model.ngeom) if model.geom_bodyid[g] in arm_bodies and model.geom_contype[g]]
         )
-        self.mount = (
-            float(NOMINAL_GRASP[2]),
-            APPROACHES[0],
-        )  # grasp height above the base, side (set by place)
+        #: grasp height above the base, and side (set by place)
+        self.mount: tuple[float, float] = (float(NOMINAL_GRASP[2]), APPROACHES[0])
         self._hand = model.body(f"{p}/panda0_link7").id
         self._spindle = model.body(self.flange_name).id
         self._site = model.site(f"{p}/ft").id
@@ -476,9 +474,7 @@ class PandaArm:
         """The base on ``side`` of the spindle (rotated by it about the vertical), the arm in posture ``q``,
         the spindle turned back by ``side`` so that its frame stays world-aligned (then by ``yaw``)."""
         model = self._model
-        c, s = np.cos(side), np.sin(side)
-        turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        model.body_pos[self._base] = spindle_at - turn @ np.array(
+        model.body_pos[self._base] = spindle_at - z_rotation(side) @ np.array(
             [NOMINAL_GRASP[0], NOMINAL_GRASP[1], height]
         )
         model.body_quat[self._base] = [np.cos(side / 2), 0.0, 0.0, np.sin(side / 2)]

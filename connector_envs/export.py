@@ -126,8 +126,7 @@ def _fold_joints_into_bodies(
         if model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_JOINT:
             ctrl[u] -= shift[model.actuator_trnid[u, 0]]
         elif model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_TENDON:  # a fixed tendon: sum of coef * joint
-            t = model.actuator_trnid[u, 0]
-            wraps = range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t])
+            wraps = _wraps(model, model.actuator_trnid[u, 0])
             ctrl[u] -= sum(model.wrap_prm[w] * shift[model.wrap_objid[w]] for w in wraps)
     return qpos, ctrl
 
@@ -139,7 +138,12 @@ def _set_fixed_tendon(spec: mujoco.MjSpec, model: mujoco.MjModel, t: int) -> Non
     name = model.tendon(t).name
     spec.delete(spec.tendon(name))
     tendon = spec.add_tendon(name=name)
-    for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
+    for w in _wraps(model, t):
         if model.wrap_type[w] != mujoco.mjtWrap.mjWRAP_JOINT:
             raise ValueError(f"tendon {name!r} is not a fixed tendon: it cannot be exported as it stands")
         tendon.wrap_joint(model.joint(model.wrap_objid[w]).name, float(model.wrap_prm[w]))
+
+
+def _wraps(model: mujoco.MjModel, t: int) -> range:
+    """Tendon ``t``'s wrap entries (indices into the model's ``wrap_*`` arrays)."""
+    return range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t])

@@ -23,7 +23,7 @@ PIN_SEGMENTS = 24
 
 def length(v: NDArray[np.float64]) -> float:
     """The Euclidean length of a 1-D vector: ``numpy.linalg.norm``'s own arithmetic (the square root of
-    ``v.dot(v)``) without its dispatch, so bit for bit its value at a fifth of its cost (every step)."""
+    ``v.dot(v)``) without its dispatch, so bit for bit its value at under half its cost (every step)."""
     return math.sqrt(float(v.dot(v)))
 
 

@@ -363,10 +363,11 @@ def model_fingerprint(strategy: str) -> str:
 
 
 def _residual_base(model: Path) -> str | None:
-    """The scripted strategy a saved policy corrects (its run's ``config.yml``: ``inputs.residual``), or None."""
-    from ..strategies.policy_files import run_config
+    """The scripted strategy a saved policy corrects (its run's ``config.yml``: ``inputs.residual``), or None;
+    the config is parsed once per version of it (every trial of a policy asks)."""
+    from ..strategies.policy_files import run_folder
 
-    folder, _ = run_config(model)
+    folder = run_folder(model)
     if folder is None:
         return None
     config = folder / "config.yml"
@@ -375,7 +376,6 @@ def _residual_base(model: Path) -> str | None:
 
 @cache
 def _config_residual(config: str, mtime_ns: int) -> str | None:
-    """Read once per config version (every trial of a policy asks)."""
     import yaml
 
     saved = yaml.safe_load(Path(config).read_text()) or {}

@@ -11,8 +11,8 @@ cores). The semantics are ``DummyVecEnv``'s (auto-reset with ``terminal_observat
 (tested).
 
 :class:`FreshInfoDummyVecEnv` is ``DummyVecEnv`` without its deep copy of every step's infos: this
-project's env builds its info afresh at every step and keeps nothing of it, so the copy (a fifth of a
-wrapped env step's time on the plane's dowel) protects nothing. Each group of the subprocess one is one.
+project's env builds its info afresh at every step and keeps nothing of it, so the copy (7-10 % of a PPO
+rollout's time on the plane's dowel: ``benchmarks/rl_speed.py``) protects nothing. Each group of the subprocess one is one.
 """
 
 from __future__ import annotations
@@ -164,7 +164,6 @@ class GroupedSubprocVecEnv(VecEnv):
         self._links[0].send(("spaces", None))
         observation_space, action_space = self._links[0].recv()
         super().__init__(n, observation_space, action_space)
-        self._actions: np.ndarray | None = None
         self.closed = False
 
     # ---- stepping ------------------------------------------------------------------------------------

@@ -147,16 +147,24 @@ def _space(entry: dict[str, Any]):  # -> gymnasium.spaces.Box
     return spaces.Box(bounds[0].reshape(shape), bounds[1].reshape(shape), dtype=np.float32)
 
 
-def run_config(model: Path) -> tuple[Path | None, dict[str, Any]]:
+def run_folder(model: Path) -> Path | None:
     """The training run a saved model belongs to: the folder holding its ``config.yml`` (the model's own,
-    or the one above it for a checkpoint) and that config (YAML, ``safe_load``); (None, {}) without one."""
+    or the one above it for a checkpoint); None without one. Nothing is read."""
+    for folder in (model.parent, model.parent.parent):
+        if (folder / "config.yml").is_file():
+            return folder
+    return None
+
+
+def run_config(model: Path) -> tuple[Path | None, dict[str, Any]]:
+    """The training run a saved model belongs to (:func:`run_folder`) and its config (YAML, ``safe_load``);
+    (None, {}) without one."""
     import yaml
 
-    for folder in (model.parent, model.parent.parent):
-        config = folder / "config.yml"
-        if config.is_file():
-            return folder, yaml.safe_load(config.read_text()) or {}
-    return None, {}
+    folder = run_folder(model)
+    if folder is None:
+        return None, {}
+    return folder, yaml.safe_load((folder / "config.yml").read_text()) or {}
 
 
 def trained_protocol(config: dict[str, Any]) -> Protocol:
