@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: run test test-slow test-all lint format bench venv clean demo leaderboard-full leaderboard-assembly leaderboard-production leaderboard-perception leaderboard-panda
+.PHONY: run test test-slow test-all lint format bench venv clean demo leaderboard-full leaderboard-assembly leaderboard-production leaderboard-sensing leaderboard-perception leaderboard-panda
 
 venv: $(STAMP)
 
@@ -29,6 +29,9 @@ leaderboard-full: $(STAMP)
 
 leaderboard-production: $(STAMP)
 	$(BIN)/connector-envs leaderboard --protocol production --trials 100 --workers 2 --out baselines/leaderboard-production
+
+leaderboard-sensing: $(STAMP)
+	$(BIN)/connector-envs leaderboard --protocol sensing --trials 100 --workers 2 --out baselines/leaderboard-sensing
 
 leaderboard-perception: $(STAMP)
 	$(BIN)/connector-envs leaderboard --protocol perception --trials 100 --workers 2 --out baselines/leaderboard-perception

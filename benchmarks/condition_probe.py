@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 from tqdm import tqdm
@@ -51,6 +52,10 @@ CONDITIONS: dict[str, tuple[Protocol, str]] = {
     "yaw 5 deg": (
         PAPER.with_settings(rotation_perturbation=0.0873),
         "AutoMate's socket rotation noise, 0.0873 rad",
+    ),
+    "yaw 5 deg, 3 mm reach": (
+        PAPER.with_settings(rotation_perturbation=math.radians(5.0), rotation_reach=0.003),
+        "the same, moving no point of the fixed component more than 3 mm (the perception level's yaw)",
     ),
 }
 STRATEGIES = ("spiral", "hybrid")

@@ -21,17 +21,21 @@ from connector_envs.benchmark.records import SIMULATION_VERSION, is_current
 from connector_envs.registry import TITLES
 
 ROOT = Path(__file__).resolve().parent.parent
-#: The committed full protocol of each level.
+#: The committed full protocol of each level (and of the paper's level with the Panda arm).
 FOLDERS = {
     "paper": ROOT / "baselines" / "leaderboard-full",
     "production": ROOT / "baselines" / "leaderboard-production",
+    "sensing": ROOT / "baselines" / "leaderboard-sensing",
     "perception": ROOT / "baselines" / "leaderboard-perception",
+    "paper+robot=panda": ROOT / "baselines" / "leaderboard-panda",
 }
 #: The make target that runs (and resumes) each level's folder.
 MAKE_TARGET = {
     "paper": "leaderboard-full",
     "production": "leaderboard-production",
+    "sensing": "leaderboard-sensing",
     "perception": "leaderboard-perception",
+    "paper+robot=panda": "leaderboard-panda",
 }
 COMPETENT = ("grid", "hybrid", "spiral")
 #: The issue's measures of a level that separates methods.

@@ -26,7 +26,9 @@ ROOT = Path(__file__).resolve().parent.parent
 VIEWS = (
     ("paper", "leaderboard-full", "leaderboard.json", "leaderboard.png"),
     ("production", "leaderboard-production", "leaderboard.json", "leaderboard.png"),
+    ("sensing", "leaderboard-sensing", "leaderboard.json", "leaderboard.png"),
     ("perception", "leaderboard-perception", "leaderboard.json", "leaderboard.png"),
+    ("paper, Panda arm", "leaderboard-panda", "leaderboard.json", "leaderboard.png"),
     ("assembly track (paper)", "assembly-paper", "assembly.json", "assembly.png"),
 )
 

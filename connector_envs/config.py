@@ -26,6 +26,7 @@ ROBOTS = ("floating", "panda")
 NON_NEGATIVE = (
     "perturbation",
     "rotation_perturbation",
+    "rotation_reach",
     "start_height",
     "distance_weight",
     "time_penalty",
@@ -40,6 +41,7 @@ POSITIVE = ("timestep", "control_frequency", "success_rotation", "success_transl
 MAXIMA = {
     "perturbation": 0.05,
     "rotation_perturbation": math.pi,
+    "rotation_reach": 0.05,
     "start_height": 0.5,
     "distance_weight": 1e6,
     "time_penalty": 1e3,
@@ -68,6 +70,7 @@ class EnvConfig:
     operation: int | None = None
     perturbation: float = 0.003
     rotation_perturbation: float = 0.0
+    rotation_reach: float = 0.0
     start_height: float = 0.02
     timestep: float = 0.002
     control_frequency: float = 20.0

@@ -91,6 +91,10 @@ class GroundTruth(NamedTuple):
     connections: dict[str, State]  # of the current operation
 
 
+#: How many times a start in contact draws its hidden spin again (:meth:`AssemblyEnv._perturb_legally`).
+SPIN_DRAWS = 100
+
+
 class AssemblyEnv(gym.Env):
     """Connector-aware assembly of one task, operation by operation.
 
@@ -150,8 +154,10 @@ class AssemblyEnv(gym.Env):
     The held component starts exactly in the gripper, ``start_height`` (2 cm; screws: their length + 2 cm,
     so the tip is 2 cm above the hole) above its aligned pose along world z. The fixed component sits off
     its believed pose by a hidden uniform offset of ``perturbation`` (3 mm) per axis (and a spin of up to
-    ``rotation_perturbation`` about the vertical): a perception or fixturing error no signal shows before
-    contact. The observation's target is the believed one; ``info["hidden_offset"]`` has the truth.
+    ``rotation_perturbation`` about the vertical through the believed target, and no more than turns the
+    component's farthest point by ``rotation_reach``): a perception or fixturing error no signal shows before
+    contact. The observation's target is the believed one; ``info["hidden_offset"]`` and
+    ``info["hidden_spin"]`` have the truth.
 
     ## Episode End
     Full-task mode (``operation=None``) walks through every operation; it terminates after the last one
@@ -171,7 +177,8 @@ class AssemblyEnv(gym.Env):
     ``task``, ``operation``, ``protocol`` (a :class:`~connector_envs.protocol.Protocol` or a name of
     :data:`~connector_envs.protocol.PROTOCOLS`, default ``"paper"``: the settings below that change a
     trial's outcome; each of them given here changes the protocol's, ``None`` keeps it), ``perturbation``
-    (m), ``rotation_perturbation`` (rad, about the vertical),
+    (m), ``rotation_perturbation`` (rad, about the vertical), ``rotation_reach`` (m: if not 0, the spin is
+    also bounded so that it moves no point of the fixed component farther than this),
     ``start_height`` (m), ``timestep`` (s), ``control_frequency`` (Hz), ``insertion_budget``,
     ``screw_budget`` (steps), ``success_rotation`` (rad), ``success_translation`` (m), ``distance_weight``
     (reward per m of distance), ``time_penalty`` (reward per step), ``sensor_noise`` (scale of the seeded
@@ -204,6 +211,7 @@ class AssemblyEnv(gym.Env):
         operation: int | None = None,
         perturbation: float | None = None,
         rotation_perturbation: float | None = None,
+        rotation_reach: float | None = None,
         start_height: float | None = None,
         timestep: float | None = None,
         control_frequency: float | None = None,
@@ -240,6 +248,7 @@ class AssemblyEnv(gym.Env):
         given = {
             "perturbation": perturbation,
             "rotation_perturbation": rotation_perturbation,
+            "rotation_reach": rotation_reach,
             "start_height": start_height,
             "timestep": timestep,
             "control_frequency": control_frequency,
@@ -354,6 +363,7 @@ class AssemblyEnv(gym.Env):
         self._op_steps = 0  # control steps of the current operation
         self._believed_target = np.zeros(3)  # where the strategy believes the target is (world)
         self._offset = np.zeros(3)  # the hidden offset of the current operation's fixed component
+        self._spin = 0.0  # and its hidden spin about the vertical (rad)
         self._flange_start = np.eye(3)  # the flange's rotation when the operation began
 
     # ---- episode -------------------------------------------------------------------------------------
@@ -443,7 +453,7 @@ class AssemblyEnv(gym.Env):
         others = self._park_others(plan, actual, fresh)
         self._set_contacts(plan, others)
         self._place_gripper(plan, flange_at)
-        self._offset = self._perturb(plan)
+        self._offset, self._spin = self._perturb_legally(plan)
         mujoco.mj_kinematics(self.model, self.data)
         self._hold(plan, others)
         mujoco.mj_forward(self.model, self.data)
@@ -472,22 +482,50 @@ class AssemblyEnv(gym.Env):
         mujoco.mj_kinematics(self.model, self.data)
         self._believed_target = self.data.site_xpos[plan.pairs[0][0]].copy()
 
-    def _perturb(self, plan: OperationPlan) -> np.ndarray:
+    def _perturb(self, plan: OperationPlan) -> tuple[np.ndarray, float]:
         """The hidden perturbation: the fixed component really is off its believed pose (a perception or
         fixturing error), by a uniform offset and a spin about the vertical through the believed target.
-        Returns the offset."""
+        Returns the offset and the spin."""
         rng = self.np_random
         offset = rng.uniform(-self.perturbation, self.perturbation, 3) if self.perturbation else np.zeros(3)
-        spin = (
-            rng.uniform(-self.rotation_perturbation, self.rotation_perturbation)
-            if self.rotation_perturbation
-            else 0.0
-        )
         c = self._believed_target
+        bound = self.rotation_perturbation
+        if bound and self.config.rotation_reach:
+            bound = min(bound, self.config.rotation_reach / self._fixed_radius(plan, c))
+        spin = rng.uniform(-bound, bound) if bound else 0.0
         error = Pose(np.eye(3), c + offset).compose(Pose(yaw(spin), np.zeros(3))).compose(Pose(np.eye(3), -c))
         for b in plan.op.fixed:
             self._set_body(b, error.compose(body_pose(self.data, self.index.bodies[b])))
-        return offset
+        return offset, spin
+
+    def _perturb_legally(self, plan: OperationPlan) -> tuple[np.ndarray, float]:
+        """:meth:`_perturb`, drawn again while a spin puts the fixed component into the held one at the start
+        (a chair's side frames turned into the seat lowered between them: a real cell would not start a part
+        inside another), at most :data:`SPIN_DRAWS` times. Without a spin (the paper's protocol) one draw, no
+        check: every such start is legal as it is (tested)."""
+        if not self.rotation_perturbation:
+            return self._perturb(plan)
+        believed = {b: body_pose(self.data, self.index.bodies[b]) for b in plan.op.fixed}
+        for draw in range(SPIN_DRAWS):
+            offset, spin = self._perturb(plan)
+            mujoco.mj_fwdPosition(self.model, self.data)
+            if self.data.ncon == 0 or draw == SPIN_DRAWS - 1:
+                break
+            for b, pose in believed.items():
+                self._set_body(b, pose)
+            mujoco.mj_kinematics(self.model, self.data)
+        return offset, spin
+
+    def _fixed_radius(self, plan: OperationPlan, centre: np.ndarray) -> float:
+        """How far the fixed component reaches from the vertical through ``centre`` (m): the horizontal
+        distance of its farthest collision point (a spin of ``a`` rad moves that point ``a`` times this)."""
+        points = np.concatenate(
+            [
+                body_pose(self.data, self.index.bodies[b]).apply(bounding_points(self.task, b))
+                for b in plan.op.fixed
+            ]
+        )
+        return max(float(np.max(np.hypot(*(points[:, :2] - centre[:2]).T))), 1e-3)
 
     def _grasp_held(self, plan: OperationPlan, actual: dict[str, Pose], fresh: bool) -> np.ndarray:
         """The held component exactly where the gripper holds it, lifted above its aligned pose; returns
@@ -726,6 +764,7 @@ class AssemblyEnv(gym.Env):
             "screw_progress": self._mechanics.progress,
             "perturbation": self.perturbation,
             "hidden_offset": self._offset.copy(),
+            "hidden_spin": self._spin,
             "sim_unstable": self._unstable,
             "sim_fault": self._fault,
             "reward_terms": terms,

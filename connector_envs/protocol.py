@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
@@ -27,7 +28,9 @@ _DEFAULT = EnvConfig()
 
 @dataclass(frozen=True)
 class Protocol:
-    """A named protocol: the hidden pose uncertainty (translation bound per axis in m, spin bound in rad),
+    """A named protocol: the hidden pose uncertainty (translation bound per axis in m, spin bound in rad;
+    ``rotation_reach``, if not 0, bounds the spin further so that it moves no point of the fixed component
+    farther than that many m),
     the wrist sensor's model (its noise as a multiple of the datasheet's; an episode's constant bias, at most
     ``force_bias`` N and ``torque_bias`` N m per axis, and its force drift, at most ``force_drift`` N/s per
     axis; ``latency``: the observation is that many control steps old), the step budgets of an insertion and a screw,
@@ -42,6 +45,7 @@ class Protocol:
     name: str = "paper"
     perturbation: float = _DEFAULT.perturbation
     rotation_perturbation: float = _DEFAULT.rotation_perturbation
+    rotation_reach: float = _DEFAULT.rotation_reach
     sensor_noise: float = _DEFAULT.sensor_noise
     force_bias: float = _DEFAULT.force_bias
     torque_bias: float = _DEFAULT.torque_bias
@@ -113,6 +117,7 @@ class Protocol:
 #: Settings added after the first protocols had hashes, with the value that leaves the simulation as it was
 #: before them ("off").
 ADDED_OFF: dict[str, Any] = {
+    "rotation_reach": 0.0,
     "force_bias": 0.0,
     "torque_bias": 0.0,
     "force_drift": 0.0,
@@ -132,11 +137,20 @@ def _shown(field: str, value: Any) -> str:
 _NAMED: dict[str, Protocol] = {}
 #: The paper's protocol (Table 4): the benchmark's default.
 PAPER = Protocol()
-#: A research lab's perception and control pipeline: the paper's pose uncertainty (wider than the 1-2 mm of
-#: the Isaac assembly suites' perceived socket), one control step (50 ms) of sensing latency (learned policies'
+#: A research lab's sensing and control: the paper's pose uncertainty (wider than the 1-2 mm of the Isaac
+#: assembly suites' perceived socket), one control step (50 ms) of sensing latency (learned policies'
 #: sense-to-act delay is tens to hundreds of ms) and a wrist sensor's zero drift (0.17 N in 10 min measured on
-#: an ATI Mini45). Sources: docs/leaderboard.md, "Levels".
-PERCEPTION = dataclasses.replace(PAPER.with_settings(latency=1, force_drift=0.17 / 600), name="perception")
+#: an ATI Mini45). It left the Spiral at 0.95-0.99 on every task, so :data:`PERCEPTION` adds the next real
+#: condition. Sources: docs/leaderboard.md, "Levels".
+SENSING = dataclasses.replace(PAPER.with_settings(latency=1, force_drift=0.17 / 600), name="sensing")
+#: :data:`SENSING` with a vision pipeline's yaw error: a hidden spin of up to 5 degrees (AutoMate's perceived
+#: socket rotation noise; IndustReal's real-robot yaw perturbation), bounded so that it moves no point of the
+#: fixed component farther than the pose's 3 mm (a pose estimate is judged by how far it moves the object's
+#: points; AutoMate's 5 degrees move a point 23 mm off the axis by its 2 mm). Sources: docs/leaderboard.md,
+#: "Levels".
+PERCEPTION = dataclasses.replace(
+    SENSING.with_settings(rotation_perturbation=math.radians(5.0), rotation_reach=0.003), name="perception"
+)
 #: A production cell's cycle time: 3 s a peg insertion (60 control steps), at the paper's pose uncertainty
 #: (a fixtured cell's 1 mm, IndustReal's socket observation noise, let a blind push seat 38 % of the dowels and
 #: 30 % of the mortise-tenon joints here, and catch every screw: no search left to measure). The screw budget
@@ -144,7 +158,7 @@ PERCEPTION = dataclasses.replace(PAPER.with_settings(latency=1, force_drift=0.17
 #: docs/leaderboard.md, "Levels".
 PRODUCTION = dataclasses.replace(PAPER.with_settings(insertion_budget=60), name="production")
 #: The named protocols (levels).
-PROTOCOLS: dict[str, Protocol] = {p.name: p for p in (PAPER, PERCEPTION, PRODUCTION)}
+PROTOCOLS: dict[str, Protocol] = {p.name: p for p in (PAPER, SENSING, PERCEPTION, PRODUCTION)}
 _NAMED.update({p.sha: p for p in PROTOCOLS.values()})
 
 

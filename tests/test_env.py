@@ -417,6 +417,8 @@ def test_a_blind_push_fails_at_every_level_and_succeeds_at_0_on_every_operation(
     settings = {k: v for k, v in protocol.settings().items() if k != "perturbation"}
     settings["insertion_budget"] = min(60, protocol.insertion_budget)
     assert all(r <= 0.25 for r in _blind_rates(TASKS, range(5), protocol.perturbation, **settings).values())
+    # positive control: with nothing hidden (no offset, no spin) the same push mates every type
+    settings["rotation_perturbation"] = 0.0
     assert all(r == 1.0 for r in _blind_rates(TASKS, range(2), 0.0, **settings).values())
 
 

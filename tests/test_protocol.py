@@ -37,7 +37,8 @@ APPROACH = np.array([0.1, -0.1, -0.1, 0.1, -0.1, 0.0])
 
 
 def _approach(env: AssemblyEnv, seed: int, truth: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """The first STEPS observations of a contact-free approach (features) and the hidden offset."""
+    """The first STEPS observations of a contact-free approach (features) and the hidden offset (with the
+    hidden spin when the protocol has one)."""
     obs, info = env.reset(seed=seed)
     features = []
     for _ in range(STEPS):
@@ -46,7 +47,12 @@ def _approach(env: AssemblyEnv, seed: int, truth: bool = False) -> tuple[np.ndar
         features.append(obs)
         if truth:
             features.append(np.asarray(info["held_attachment_error"], dtype=np.float32))
-    return np.concatenate(features), info["hidden_offset"]
+            if env.rotation_perturbation:  # the spin shows in the held component's orientation error
+                features.append(np.asarray(info["held_rotation_error"], dtype=np.float32))
+    hidden = info["hidden_offset"]
+    if env.rotation_perturbation:  # and the spin, where the protocol has one
+        hidden = np.append(hidden, info["hidden_spin"])
+    return np.concatenate(features), hidden
 
 
 def _held_out_r2(
@@ -90,6 +96,13 @@ def test_the_decoder_finds_the_offset_when_it_is_observable():
     assert np.all(_held_out_r2("plane", 9, truth=True) > 0.9)
 
 
+def test_the_decoder_finds_the_spin_when_it_is_observable():
+    # positive control at the level with a hidden spin: shown the true errors, the decoder recovers the
+    # offset and the spin (the last axis), so the check above at that level can fail
+    r2 = _held_out_r2("lego_figure", 7, truth=True, protocol="perception")
+    assert r2.shape == (4,) and np.all(r2 > 0.9)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("robot", ["floating", "panda"])
 @pytest.mark.parametrize("level", list(PROTOCOLS))
@@ -128,15 +141,53 @@ def test_screw_engagement_moves_the_gripper_at_most_the_chamfers_reach(monkeypat
 ALL_OPERATIONS = [(t, op.index) for t in TASKS for op in load_task(t).graph.operations()]
 
 
+def _starts_in_contact(env: AssemblyEnv, seeds: range) -> list[int]:
+    return [seed for seed in seeds if (env.reset(seed=seed), env.data.ncon)[1]]
+
+
 @pytest.mark.parametrize(("task", "operation"), ALL_OPERATIONS)
 def test_every_reset_is_legal(task, operation):
-    env = AssemblyEnv(task, operation=operation)
-    in_contact = []
-    for seed in range(100):
-        env.reset(seed=seed)
-        if env.data.ncon:
-            in_contact.append(seed)
-    assert in_contact == []
+    assert _starts_in_contact(AssemblyEnv(task, operation=operation), range(100)) == []
+
+
+SPUN = [level for level, p in PROTOCOLS.items() if p.rotation_perturbation]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("level", SPUN)
+@pytest.mark.parametrize(("task", "operation"), ALL_OPERATIONS)
+def test_every_reset_is_legal_at_a_level_with_a_spin(task, operation, level):
+    assert _starts_in_contact(AssemblyEnv(task, operation=operation, protocol=level), range(100)) == []
+
+
+def test_a_spin_that_starts_in_contact_is_drawn_again(monkeypatch):
+    # the chair's side frames turned into the seat lowered between them: drawn once, some starts are in
+    # contact (the positive control); drawn again while in contact, none is, and the spin stays in bounds
+    env = AssemblyEnv("chair", operation=16, protocol="perception")
+    monkeypatch.setattr("connector_envs.env.SPIN_DRAWS", 1)
+    assert _starts_in_contact(env, range(60)) != []
+    monkeypatch.setattr("connector_envs.env.SPIN_DRAWS", 100)
+    assert _starts_in_contact(env, range(60)) == []
+    spins = [env.reset(seed=seed)[1]["hidden_spin"] for seed in range(60)]
+    assert max(map(abs, spins)) <= env.rotation_perturbation and len(set(spins)) == 60
+
+
+def _spun_points(env: AssemblyEnv, seed: int) -> float:
+    """How far the hidden spin alone moves the fixed component's farthest collision point (m)."""
+    _, info = env.reset(seed=seed)
+    plan = env._plan(env._k)
+    return abs(info["hidden_spin"]) * env._fixed_radius(plan, env._believed_target)
+
+
+@pytest.mark.parametrize(("task", "operation"), [("chair", 2), ("plane", 11), ("lego_figure", 7)])
+def test_the_spin_moves_no_point_farther_than_its_reach(task, operation):
+    reach = PROTOCOLS["perception"].rotation_reach
+    bounded = AssemblyEnv(task, operation=operation, protocol="perception")
+    assert max(_spun_points(bounded, s) for s in range(30)) <= reach + 1e-9
+    # positive control: the angle alone (5 degrees) moves the large parts' points much farther
+    free = AssemblyEnv(task, operation=operation, protocol="perception", rotation_reach=0.0)
+    moved = max(_spun_points(free, s) for s in range(30))
+    assert moved > reach if task != "lego_figure" else moved <= reach  # a LEGO brick is smaller than that
 
 
 def test_the_legality_check_sees_a_start_inside_a_part():
