@@ -22,6 +22,9 @@ FIXTURES = ("static", "weld")
 #: The embodiments: the floating gripper (the default, and the committed leaderboards') and the Franka
 #: Panda arm (``connector_envs.arm``; the ``arm`` extra).
 ROBOTS = ("floating", "panda")
+#: Sliding friction coefficient of the parts' and connectors' collision geometry (wood on wood, dry: the top
+#: of the 0.25-0.5 range), unless a protocol draws it per episode (``friction_min`` < ``friction_max``).
+SLIDING_FRICTION = 0.5
 #: Float arguments that must be >= 0, and those that must be > 0.
 NON_NEGATIVE = (
     "perturbation",
@@ -34,6 +37,8 @@ NON_NEGATIVE = (
     "force_bias",
     "torque_bias",
     "force_drift",
+    "friction_min",
+    "friction_max",
 )
 POSITIVE = ("timestep", "control_frequency", "success_rotation", "success_translation")
 #: Upper bounds (SI units): beyond them nothing is simulated that the benchmark means (a 1e300 offset
@@ -49,6 +54,8 @@ MAXIMA = {
     "force_bias": 100.0,
     "torque_bias": 10.0,
     "force_drift": 10.0,
+    "friction_min": 2.0,
+    "friction_max": 2.0,
     "latency": 50,
     "timestep": 0.01,
     "control_frequency": 1000.0,
@@ -85,6 +92,8 @@ class EnvConfig:
     torque_bias: float = 0.0
     force_drift: float = 0.0
     latency: int = 0
+    friction_min: float = SLIDING_FRICTION
+    friction_max: float = SLIDING_FRICTION
     render_mode: str | None = None
     width: int = 480
     height: int = 360
@@ -105,6 +114,10 @@ class EnvConfig:
                     f"{name} must be a finite number {bound} and <= {MAXIMA[name]:g}, got {value!r}"
                 )
             object.__setattr__(self, name, float(value))
+        if self.friction_min > self.friction_max:
+            raise ValueError(
+                f"friction_min must be <= friction_max, got {self.friction_min!r} > {self.friction_max!r}"
+            )
         if self.frame_skip < 1 or abs(self.frame_skip * self.timestep * self.control_frequency - 1.0) > 1e-6:
             raise ValueError(
                 f"1 / control_frequency must be a whole number of timesteps; got {self.control_frequency} Hz "

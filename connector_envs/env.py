@@ -22,7 +22,7 @@ from gymnasium import spaces
 
 from .arm import PandaArm
 from .cameras import CAMERAS, SCENE_CAMERA, ImageSettings, ObservationCameras
-from .config import DISTANCE_WEIGHT, RENDER_MODES, EnvConfig
+from .config import DISTANCE_WEIGHT, RENDER_MODES, SLIDING_FRICTION, EnvConfig
 from .contract import (
     ACTION_SCALE,
     ACTION_SIZE,
@@ -191,6 +191,8 @@ class AssemblyEnv(gym.Env):
     ``fixture`` (how a single-operation episode holds its fixed component: ``"static"``, bodies without
     joints, or ``"weld"``, free bodies on fixture welds as in the full task), ``force_bias`` (N),
     ``torque_bias`` (N m), ``force_drift`` (N/s) and ``latency`` (control steps): the sensor model above;
+    ``friction_min``, ``friction_max``: each part's and connector's sliding friction, drawn per episode
+    (default both 0.5: fixed);
     ``obs_mode`` (``"state"``, the default, ``"rgb"``, ``"rgbd"``, ``"state+rgb"``, ``"state+rgbd"``),
     ``cameras`` (of ``"wrist"``, ``"scene"``; default both), ``image_width``, ``image_height`` (pixels,
     default 64): the image observations above.
@@ -233,6 +235,8 @@ class AssemblyEnv(gym.Env):
         torque_bias: float | None = None,
         force_drift: float | None = None,
         latency: int | None = None,
+        friction_min: float | None = None,
+        friction_max: float | None = None,
         obs_mode: str = "state",
         cameras: str | Sequence[str] = CAMERAS,
         image_width: int = 64,
@@ -262,6 +266,8 @@ class AssemblyEnv(gym.Env):
             "torque_bias": torque_bias,
             "force_drift": force_drift,
             "latency": latency,
+            "friction_min": friction_min,
+            "friction_max": friction_max,
             "robot": robot,
         }
         # the protocol's settings, with those given here changed (None: the protocol's)
@@ -394,6 +400,7 @@ class AssemblyEnv(gym.Env):
         sensor_seed = int(self.np_random.integers(2**63))
         self._noise_rng = np.random.default_rng(sensor_seed)  # seeded with the episode
         self._draw_sensor_errors(sensor_seed)
+        self._draw_friction(sensor_seed)
         self._elapsed = 0
         self._sensed.clear()
         obs, info = self._emit(self._sense()), self._info({})
@@ -409,6 +416,17 @@ class AssemblyEnv(gym.Env):
             self._bias[OBS.force] = rng.uniform(-cfg.force_bias, cfg.force_bias, 3)
             self._bias[OBS.torque] = rng.uniform(-cfg.torque_bias, cfg.torque_bias, 3)
             self._drift[OBS.force] = rng.uniform(-cfg.force_drift, cfg.force_drift, 3)
+
+    def _draw_friction(self, sensor_seed: int) -> None:
+        """The episode's sliding friction of each part and connector, uniform in ``[friction_min,
+        friction_max]`` (a contact takes the larger of its two bodies', MuJoCo's rule for geoms of one
+        priority), from a stream of its own. The default (both at the model's 0.5) touches nothing."""
+        low, high = self.config.friction_min, self.config.friction_max
+        if low == high == SLIDING_FRICTION:
+            return
+        rng = np.random.default_rng([sensor_seed, 2])
+        for ids in self.index.geoms.values():
+            self.model.geom_friction[ids, 0] = rng.uniform(low, high)
 
     def _sense(self) -> np.ndarray:
         """What the sensors report now: the observation with the sensor's bias and drift, as it was

@@ -33,7 +33,8 @@ class Protocol:
     farther than that many m),
     the wrist sensor's model (its noise as a multiple of the datasheet's; an episode's constant bias, at most
     ``force_bias`` N and ``torque_bias`` N m per axis, and its force drift, at most ``force_drift`` N/s per
-    axis; ``latency``: the observation is that many control steps old), the step budgets of an insertion and a screw,
+    axis; ``latency``: the observation is that many control steps old), the parts' sliding friction (each
+    body's drawn per episode in ``[friction_min, friction_max]``), the step budgets of an insertion and a screw,
     the success thresholds (m, rad), the physics timestep (s) and control rate (Hz), the start height above
     the target (m), how a single operation's fixed component is held and the embodiment (``robot``: the
     floating gripper or the Franka Panda).
@@ -51,6 +52,8 @@ class Protocol:
     torque_bias: float = _DEFAULT.torque_bias
     force_drift: float = _DEFAULT.force_drift
     latency: int = _DEFAULT.latency
+    friction_min: float = _DEFAULT.friction_min
+    friction_max: float = _DEFAULT.friction_max
     insertion_budget: int = _DEFAULT.insertion_budget
     screw_budget: int = _DEFAULT.screw_budget
     success_translation: float = _DEFAULT.success_translation
@@ -122,6 +125,8 @@ ADDED_OFF: dict[str, Any] = {
     "torque_bias": 0.0,
     "force_drift": 0.0,
     "latency": 0,
+    "friction_min": _DEFAULT.friction_min,
+    "friction_max": _DEFAULT.friction_max,
     "robot": "floating",
 }
 #: The protocol's settings, in field order.

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import mujoco
 
+from .config import SLIDING_FRICTION
 from .geometry import Pose, feature_frame, quat, rod_vertices
 from .graph import AssemblyGraph
 from .task import PartAsset, Task
@@ -17,7 +18,7 @@ from .task import PartAsset, Task
 #: Geom groups of the two default classes: drawn meshes, and the collision geometry (hidden in renders).
 VISUAL_GROUP, COLLISION_GROUP = 2, 3
 #: Contact parameters of the collision class (wood on wood, stiff contacts for mm-scale clearances).
-FRICTION = (0.5, 0.005, 0.0001)
+FRICTION = (SLIDING_FRICTION, 0.005, 0.0001)
 SOLREF = (0.002, 1.0)
 SOLIMP = (0.999, 0.9999, 0.0001, 0.5, 2.0)  # near-rigid: a 1.5 g dowel pushed at 15 N sinks < 0.05 mm
 MATERIAL_RGBA = {"wood": (0.82, 0.67, 0.47, 1.0), "abs": (0.95, 0.78, 0.1, 1.0)}
