@@ -5,7 +5,9 @@ For every level with a folder in :data:`FOLDERS` whose run is complete (its tabl
 leaderboard --report-only`` on the folder (rewriting its tables from ``trials.jsonl``, byte for byte the
 same when the records are) and writes the task table, then how far the level separates the strategies:
 the tasks on which the best scripted strategy is below 0.8, and the operations on which the two best
-competent strategies (Grid, Hybrid, Spiral) differ by at least 0.1.
+competent strategies (Grid, Hybrid, Spiral) differ by at least 0.1. Then the paper level with the Panda arm
+beside the floating gripper's (between the ``embodiments`` markers), from the arm's records as far as
+they go.
 """
 
 from __future__ import annotations
@@ -21,13 +23,12 @@ from connector_envs.benchmark.records import SIMULATION_VERSION, is_current
 from connector_envs.registry import TITLES
 
 ROOT = Path(__file__).resolve().parent.parent
-#: The committed full protocol of each level (and of the paper's level with the Panda arm).
+#: The committed full protocol of each level.
 FOLDERS = {
     "paper": ROOT / "baselines" / "leaderboard-full",
     "production": ROOT / "baselines" / "leaderboard-production",
     "sensing": ROOT / "baselines" / "leaderboard-sensing",
     "perception": ROOT / "baselines" / "leaderboard-perception",
-    "paper+robot=panda": ROOT / "baselines" / "leaderboard-panda",
 }
 #: The make target that runs (and resumes) each level's folder.
 MAKE_TARGET = {
@@ -35,8 +36,9 @@ MAKE_TARGET = {
     "production": "leaderboard-production",
     "sensing": "leaderboard-sensing",
     "perception": "leaderboard-perception",
-    "paper+robot=panda": "leaderboard-panda",
 }
+#: The paper's level with the Franka Panda arm, set beside the floating gripper's (``embodiments`` section).
+ARM = ROOT / "baselines" / "leaderboard-panda"
 COMPETENT = ("grid", "hybrid", "spiral")
 #: The issue's measures of a level that separates methods.
 BELOW = 0.8
@@ -95,12 +97,57 @@ def level_section(level: str, out: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _complete_tasks(board: dict, reference: dict) -> set[tuple[str, str]]:
+    """(strategy, task) cells of ``board`` that hold every operation of ``reference``'s with as many trials."""
+    want = {(r["strategy"], r["task"], r["operation"]): r["trials"] for r in reference["operations"]}
+    have = {(r["strategy"], r["task"], r["operation"]): r["trials"] for r in board["operations"]}
+    cells = {(s, t) for s, t, _ in want}
+    return {
+        (s, t)
+        for s, t in cells
+        if all(have.get(k, 0) >= n for k, n in want.items() if k[0] == s and k[1] == t)
+    }
+
+
+def embodiment_section(arm: Path, floating: Path) -> str:
+    """The paper level's task rates with the floating gripper and with the Panda arm, side by side (a cell
+    the arm's run has not completed yet says so)."""
+    ref = run_leaderboard(floating, **settings_for(floating), report_only=True, progress=False)
+    board = run_leaderboard(arm, **settings_for(arm), report_only=True, progress=False)
+    done = _complete_tasks(board, ref)
+    tasks = ref["settings"]["tasks"]
+    lines = [
+        f"Success per task, floating gripper / Panda arm (`{floating.relative_to(ROOT)}`, "
+        f"`{arm.relative_to(ROOT)}`; 100 trials per operation and strategy; seeds: the floating gripper's "
+        f"run {ref['settings']['seeds']}, the arm's {board['settings']['seeds']}):",
+        "",
+        "| strategy | " + " | ".join(TITLES.get(t, t) for t in tasks) + " |",
+        "|---" * (len(tasks) + 1) + "|",
+    ]
+    for strategy in ref["settings"]["strategies"]:
+        cells = [
+            f"{ref['tasks'][strategy][t]:.3f} / {board['tasks'][strategy][t]:.3f}"
+            if (strategy, t) in done
+            else f"{ref['tasks'][strategy][t]:.3f} / not run yet"
+            for t in tasks
+        ]
+        lines.append(f"| {strategy} | " + " | ".join(cells) + " |")
+    faults = sum(n for by_task in board.get("sim_faults", {}).values() for n in by_task.values())
+    lines += [
+        "",
+        f"The arm's run: {board['trials']} trials of {ref['trials']}, {faults} ended in a simulator fault.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def main(doc: Path) -> str:
     sections = [
         level_section(level, out) for level, out in FOLDERS.items() if (out / "leaderboard.json").is_file()
     ]
     text = "\n".join(sections)
     write_section(doc, "levels", text)
+    if (ARM / "trials.jsonl").is_file():
+        write_section(doc, "embodiments", embodiment_section(ARM, FOLDERS["paper"]))
     return text
 
 

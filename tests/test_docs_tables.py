@@ -97,3 +97,18 @@ def test_separation_counts_gaps_and_low_tasks():
     }
     low, gaps = levels_doc.separation(board)
     assert low == ["a"] and [(t, op) for t, op, _, _ in gaps] == [("a", 0)]
+
+
+def test_the_embodiments_table_is_the_committed_runs(tmp_path, monkeypatch):
+    import shutil
+
+    import levels_doc
+
+    copies = {}
+    for out in (levels_doc.ARM, levels_doc.FOLDERS["paper"]):  # report-only rewrites tables: on copies
+        copies[out] = tmp_path / "baselines" / out.name
+        shutil.copytree(out, copies[out])
+    monkeypatch.setattr(levels_doc, "ROOT", tmp_path)
+    text = levels_doc.embodiment_section(copies[levels_doc.ARM], copies[levels_doc.FOLDERS["paper"]])
+    assert _leaderboard_section("embodiments") == text
+    assert "| spiral | 0.998 / " in text  # the floating gripper's chair rate beside the arm's

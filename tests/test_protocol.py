@@ -36,14 +36,16 @@ SAMPLE = [("plane", 9), ("plane", 1), ("shoe_shelf", 1)]  # mortise-tenon, dowel
 APPROACH = np.array([0.1, -0.1, -0.1, 0.1, -0.1, 0.0])
 
 
-def _approach(env: AssemblyEnv, seed: int, truth: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def _approach(env: AssemblyEnv, seed: int, truth: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
     """The first STEPS observations of a contact-free approach (features) and the hidden offset (with the
-    hidden spin when the protocol has one)."""
+    hidden spin when the protocol has one); None if the approach touched something (it is not before
+    contact: the chair's seat between side frames that a spin turned closer)."""
     obs, info = env.reset(seed=seed)
     features = []
     for _ in range(STEPS):
         obs, _, _, _, info = env.step(APPROACH)
-        assert env.data.ncon == 0, "the approach touched something"
+        if env.data.ncon:
+            return None
         features.append(obs)
         if truth:
             features.append(np.asarray(info["held_attachment_error"], dtype=np.float32))
@@ -58,10 +60,12 @@ def _approach(env: AssemblyEnv, seed: int, truth: bool = False) -> tuple[np.ndar
 def _held_out_r2(
     task: str, operation: int, truth: bool = False, protocol: str = "paper", robot: str = "floating"
 ) -> np.ndarray:
-    """R^2 per offset axis of a ridge decoder fitted on TRAIN_SEEDS, on TEST_SEEDS."""
+    """R^2 per offset axis of a ridge decoder fitted on TRAIN_SEEDS, on TEST_SEEDS (those whose approach
+    stays contact-free: at least 90 % of each, so the check is not hollowed out)."""
     env = AssemblyEnv(task, operation=operation, protocol=protocol, robot=robot)
-    train = [_approach(env, s, truth) for s in TRAIN_SEEDS]
-    test = [_approach(env, s, truth) for s in TEST_SEEDS]
+    train = [a for a in (_approach(env, s, truth) for s in TRAIN_SEEDS) if a is not None]
+    test = [a for a in (_approach(env, s, truth) for s in TEST_SEEDS) if a is not None]
+    assert len(train) >= 0.9 * len(TRAIN_SEEDS) and len(test) >= 0.9 * len(TEST_SEEDS), "the approach touched"
     X, Y = (np.array([t[i] for t in train], dtype=float) for i in (0, 1))
     Xt, Yt = (np.array([t[i] for t in test], dtype=float) for i in (0, 1))
     mu, sd = X.mean(0), X.std(0) + 1e-12
