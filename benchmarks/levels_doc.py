@@ -101,12 +101,8 @@ def _complete_tasks(board: dict, reference: dict) -> set[tuple[str, str]]:
     """(strategy, task) cells of ``board`` that hold every operation of ``reference``'s with as many trials."""
     want = {(r["strategy"], r["task"], r["operation"]): r["trials"] for r in reference["operations"]}
     have = {(r["strategy"], r["task"], r["operation"]): r["trials"] for r in board["operations"]}
-    cells = {(s, t) for s, t, _ in want}
-    return {
-        (s, t)
-        for s, t in cells
-        if all(have.get(k, 0) >= n for k, n in want.items() if k[0] == s and k[1] == t)
-    }
+    short = {(s, t) for (s, t, op), n in want.items() if have.get((s, t, op), 0) < n}
+    return {(s, t) for s, t, _ in want} - short
 
 
 def embodiment_section(arm: Path, floating: Path) -> str:

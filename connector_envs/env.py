@@ -500,17 +500,14 @@ class AssemblyEnv(gym.Env):
         mujoco.mj_kinematics(self.model, self.data)
         self._believed_target = self.data.site_xpos[plan.pairs[0][0]].copy()
 
-    def _perturb(self, plan: OperationPlan) -> tuple[np.ndarray, float]:
+    def _perturb(self, plan: OperationPlan, spin_bound: float) -> tuple[np.ndarray, float]:
         """The hidden perturbation: the fixed component really is off its believed pose (a perception or
-        fixturing error), by a uniform offset and a spin about the vertical through the believed target.
-        Returns the offset and the spin."""
+        fixturing error), by a uniform offset and a spin of up to ``spin_bound`` about the vertical through
+        the believed target. Returns the offset and the spin."""
         rng = self.np_random
         offset = rng.uniform(-self.perturbation, self.perturbation, 3) if self.perturbation else np.zeros(3)
         c = self._believed_target
-        bound = self.rotation_perturbation
-        if bound and self.config.rotation_reach:
-            bound = min(bound, self.config.rotation_reach / self._fixed_radius(plan, c))
-        spin = rng.uniform(-bound, bound) if bound else 0.0
+        spin = rng.uniform(-spin_bound, spin_bound) if spin_bound else 0.0
         error = Pose(np.eye(3), c + offset).compose(Pose(yaw(spin), np.zeros(3))).compose(Pose(np.eye(3), -c))
         for b in plan.op.fixed:
             self._set_body(b, error.compose(body_pose(self.data, self.index.bodies[b])))
@@ -520,12 +517,16 @@ class AssemblyEnv(gym.Env):
         """:meth:`_perturb`, drawn again while a spin puts the fixed component into the held one at the start
         (a chair's side frames turned into the seat lowered between them: a real cell would not start a part
         inside another), at most :data:`SPIN_DRAWS` times. Without a spin (the paper's protocol) one draw, no
-        check: every such start is legal as it is (tested)."""
-        if not self.rotation_perturbation:
-            return self._perturb(plan)
+        check: every such start is legal as it is (tested). The spin's bound (``rotation_perturbation``, and
+        ``rotation_reach`` over the component's reach) is found once."""
+        bound = self.rotation_perturbation
+        if not bound:
+            return self._perturb(plan, 0.0)
+        if self.config.rotation_reach:  # of the believed pose: the same for every draw
+            bound = min(bound, self.config.rotation_reach / self._fixed_radius(plan, self._believed_target))
         believed = {b: body_pose(self.data, self.index.bodies[b]) for b in plan.op.fixed}
         for draw in range(SPIN_DRAWS):
-            offset, spin = self._perturb(plan)
+            offset, spin = self._perturb(plan, bound)
             mujoco.mj_fwdPosition(self.model, self.data)
             if self.data.ncon == 0 or draw == SPIN_DRAWS - 1:
                 break
